@@ -1,0 +1,102 @@
+//! The volume type: a grid and one value per voxel.
+
+use crate::{Geometry, VolumeError};
+
+/// Voxel values on a grid. `data.len() == geometry.len()` always holds.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Volume<T> {
+    geometry: Geometry,
+    data: Vec<T>,
+}
+
+/// Grayscale intensities (uint8 echo, HU for CT) as f32: exact for both.
+pub type GrayVolume = Volume<f32>;
+/// Label maps: 0 background, 1..=65535 labels (ITK-SNAP's label type).
+pub type LabelVolume = Volume<u16>;
+/// Binary masks: 0 or 1.
+pub type BinaryVolume = Volume<u8>;
+
+impl<T> Volume<T> {
+    pub fn from_vec(geometry: Geometry, data: Vec<T>) -> Result<Self, VolumeError> {
+        if data.len() != geometry.len() {
+            return Err(VolumeError::Geometry(format!(
+                "{} values for a grid of {:?} = {} voxels",
+                data.len(),
+                geometry.dims,
+                geometry.len()
+            )));
+        }
+        Ok(Volume { geometry, data })
+    }
+
+    pub fn geometry(&self) -> &Geometry {
+        &self.geometry
+    }
+
+    pub fn data(&self) -> &[T] {
+        &self.data
+    }
+
+    pub fn data_mut(&mut self) -> &mut [T] {
+        &mut self.data
+    }
+
+    pub fn into_data(self) -> Vec<T> {
+        self.data
+    }
+
+    pub fn dims(&self) -> [usize; 3] {
+        self.geometry.dims
+    }
+
+    #[inline]
+    pub fn get(&self, i: usize, j: usize, k: usize) -> &T {
+        &self.data[self.geometry.index(i, j, k)]
+    }
+
+    #[inline]
+    pub fn get_mut(&mut self, i: usize, j: usize, k: usize) -> &mut T {
+        let idx = self.geometry.index(i, j, k);
+        &mut self.data[idx]
+    }
+
+    /// Same values, new grid of the same size (e.g. a header fix).
+    pub fn with_geometry(self, geometry: Geometry) -> Result<Self, VolumeError> {
+        Volume::from_vec(geometry, self.data)
+    }
+
+    /// Applies `f` to every voxel (in parallel; order-independent so deterministic).
+    pub fn map<U: Send, F: Fn(&T) -> U + Sync + Send>(&self, f: F) -> Volume<U>
+    where
+        T: Sync,
+    {
+        use rayon::prelude::*;
+        Volume { geometry: self.geometry.clone(), data: self.data.par_iter().map(f).collect() }
+    }
+}
+
+impl<T: Clone> Volume<T> {
+    pub fn filled(geometry: Geometry, value: T) -> Self {
+        let n = geometry.len();
+        Volume { geometry, data: vec![value; n] }
+    }
+}
+
+impl LabelVolume {
+    /// Sorted distinct non-zero labels present.
+    pub fn labels(&self) -> Vec<u16> {
+        let mut seen = vec![false; 65536];
+        for &v in &self.data {
+            seen[v as usize] = true;
+        }
+        (1..65536).filter(|&l| seen[l]).map(|l| l as u16).collect()
+    }
+
+    /// Binary mask of one label (or of all non-zero labels when `label` is None).
+    pub fn mask(&self, label: Option<u16>) -> BinaryVolume {
+        self.map(|&v| match label {
+            Some(l) => (v == l) as u8,
+            None => (v != 0) as u8,
+        })
+    }
+}
