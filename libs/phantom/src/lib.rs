@@ -1,1 +1,3 @@
-//! placeholder crate root, filled in below
+//! Parametric aortic-valve phantoms with TEE- and CT-like images and exact ground truth.
+
+pub mod anatomy;
