@@ -1,1 +1,59 @@
-fn main() {}
+//! `valvetrack`: patient-specific aortic-valve leaflet strain from 4D echo and CT.
+//!
+//! Each subcommand lives in `commands/`; they parse arguments, call the libraries
+//! and print. Errors reach `main` as `anyhow::Error` with context and exit with 1.
+
+mod commands;
+mod progress;
+
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+#[derive(Parser)]
+#[command(
+    name = "valvetrack",
+    version,
+    about = "Aortic-valve leaflet strain from 4D echocardiography and 4D CT",
+    long_about = "valvetrack measures patient-specific aortic-valve leaflet strain from two frames \
+of a 4D TEE or CT (valve open, valve closed) and a segmentation of the open leaflets.\n\n\
+Start with a phantom case:\n  valvetrack phantom --out case1\n  valvetrack check case1/case.yaml\n\n\
+World coordinates are RAS millimetres as in NIfTI and 3D Slicer; strains are fractions.",
+    propagate_version = true
+)]
+struct Cli {
+    /// No progress bars (for scripts and logs); results and errors are still printed.
+    #[arg(long, short, global = true)]
+    quiet: bool,
+
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    Phantom(commands::phantom::Args),
+    Check(commands::check::Args),
+    Metrics(commands::metrics::Args),
+    Info(commands::info::Args),
+    Convert(commands::convert::Args),
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let bars = progress::ProgressBars::new(cli.quiet);
+    let result = match cli.command {
+        Command::Phantom(a) => commands::phantom::run(a, &bars),
+        Command::Check(a) => commands::check::run(a),
+        Command::Metrics(a) => commands::metrics::run(a),
+        Command::Info(a) => commands::info::run(a),
+        Command::Convert(a) => commands::convert::run(a),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}

@@ -43,16 +43,16 @@ pub struct DataArray {
 
 impl DataArray {
     pub fn new(name: impl Into<String>, components: usize, values: Vec<f64>) -> Self {
-        DataArray { name: name.into(), components, values }
+        DataArray {
+            name: name.into(),
+            components,
+            values,
+        }
     }
 
     /// Number of items (vertices or triangles) the array covers.
     pub fn items(&self) -> usize {
-        if self.components == 0 {
-            0
-        } else {
-            self.values.len() / self.components
-        }
+        self.values.len().checked_div(self.components).unwrap_or(0)
     }
 }
 
@@ -91,10 +91,23 @@ impl TriMesh {
         Ok(m)
     }
 
+    /// A mesh from a marching-cubes surface of the volume crate (vertices in world mm,
+    /// normals pointing out of the region), all triangles on leaflet `leaflet`.
+    pub fn from_isosurface(iso: vt_volume::IsoSurface, leaflet: u16) -> Result<Self, MeshError> {
+        Self::new(iso.vertices, iso.triangles, leaflet)
+    }
+
     pub fn validate(&self) -> Result<(), MeshError> {
         let nv = self.vertices.len();
-        if let Some((i, p)) = self.vertices.iter().enumerate().find(|(_, p)| !p.coords.iter().all(|c| c.is_finite())) {
-            return Err(MeshError::Invalid(format!("vertex {i} has a non-finite coordinate {p:?}")));
+        if let Some((i, p)) = self
+            .vertices
+            .iter()
+            .enumerate()
+            .find(|(_, p)| !p.coords.iter().all(|c| c.is_finite()))
+        {
+            return Err(MeshError::Invalid(format!(
+                "vertex {i} has a non-finite coordinate {p:?}"
+            )));
         }
         for (t, tri) in self.triangles.iter().enumerate() {
             if let Some(&bad) = tri.iter().find(|&&v| v as usize >= nv) {
@@ -114,9 +127,15 @@ impl TriMesh {
             )));
         }
         if self.boundary.len() != nv {
-            return Err(MeshError::Invalid(format!("{} boundary tags for {nv} vertices", self.boundary.len())));
+            return Err(MeshError::Invalid(format!(
+                "{} boundary tags for {nv} vertices",
+                self.boundary.len()
+            )));
         }
-        for (arrays, n, kind) in [(&self.point_data, nv, "point"), (&self.cell_data, self.triangles.len(), "cell")] {
+        for (arrays, n, kind) in [
+            (&self.point_data, nv, "point"),
+            (&self.cell_data, self.triangles.len(), "cell"),
+        ] {
             for a in arrays {
                 if a.components == 0 || a.values.len() != n * a.components {
                     return Err(MeshError::Invalid(format!(
@@ -153,7 +172,11 @@ impl TriMesh {
     #[inline]
     pub fn corners(&self, t: usize) -> [Point3<f64>; 3] {
         let [a, b, c] = self.triangles[t];
-        [self.vertices[a as usize], self.vertices[b as usize], self.vertices[c as usize]]
+        [
+            self.vertices[a as usize],
+            self.vertices[b as usize],
+            self.vertices[c as usize],
+        ]
     }
 
     /// Distinct leaflet ids, sorted.
@@ -180,4 +203,36 @@ fn set_array(arrays: &mut Vec<DataArray>, array: DataArray, items: usize, kind: 
         arrays.push(array);
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use vt_volume::{marching_cubes_label, Geometry, LabelVolume};
+
+    use super::*;
+
+    /// A 4×4×4 block of label 3 gives a closed, consistently oriented surface: no
+    /// boundary, Euler characteristic 2, outward normals (positive enclosed volume).
+    #[test]
+    fn from_isosurface_of_a_labelled_block() {
+        let g = Geometry::new([8, 8, 8], [0.5, 0.5, 0.5], [0.0, 0.0, 0.0]).unwrap();
+        let mut labels = LabelVolume::filled(g, 0);
+        for k in 2..6 {
+            for j in 2..6 {
+                for i in 2..6 {
+                    *labels.get_mut(i, j, k) = 3;
+                }
+            }
+        }
+        let iso = marching_cubes_label(&labels, 3);
+        let (area, volume) = (iso.area(), iso.signed_volume());
+        let mesh = TriMesh::from_isosurface(iso, 3).unwrap();
+        assert!(mesh.boundary_edges().unwrap().is_empty());
+        assert!(mesh.is_consistently_oriented().unwrap());
+        let euler = mesh.vertices.len() as i64 - mesh.edges().len() as i64 + mesh.triangles.len() as i64;
+        assert_eq!(euler, 2);
+        assert!((mesh.total_area() - area).abs() < 1e-9 * area);
+        assert!(volume > 0.0);
+        assert_eq!(mesh.leaflet_ids(), vec![3]);
+    }
 }

@@ -41,8 +41,11 @@ impl Geometry {
 
     /// Checks the invariants; used by every constructor and by file readers.
     pub fn validate(&self) -> Result<(), VolumeError> {
-        if self.dims.iter().any(|&d| d == 0) {
-            return Err(VolumeError::Geometry(format!("dimension is zero: {:?}", self.dims)));
+        if self.dims.contains(&0) {
+            return Err(VolumeError::Geometry(format!(
+                "dimension is zero: {:?}",
+                self.dims
+            )));
         }
         for (axis, s) in self.spacing.iter().enumerate() {
             if !s.is_finite() || *s <= 0.0 {
@@ -52,7 +55,10 @@ impl Geometry {
             }
         }
         if self.origin.iter().any(|o| !o.is_finite()) {
-            return Err(VolumeError::Geometry(format!("origin is not finite: {:?}", self.origin)));
+            return Err(VolumeError::Geometry(format!(
+                "origin is not finite: {:?}",
+                self.origin
+            )));
         }
         let dtd = self.direction.transpose() * self.direction;
         if (dtd - Matrix3::identity()).abs().max() > 1e-4 {
@@ -106,7 +112,7 @@ impl Geometry {
         let lin: Matrix3<f64> = affine.fixed_view::<3, 3>(0, 0).into_owned();
         let mut spacing = [0.0; 3];
         let mut direction = Matrix3::zeros();
-        for c in 0..3 {
+        for (c, spacing_c) in spacing.iter_mut().enumerate() {
             let col = lin.column(c);
             let n = col.norm();
             if !n.is_finite() || n <= 0.0 {
@@ -114,13 +120,14 @@ impl Geometry {
                     "voxel-to-world affine has a zero or non-finite column {c} (spacing {n})"
                 )));
             }
-            spacing[c] = n;
+            *spacing_c = n;
             direction.set_column(c, &(col / n));
         }
         let dtd = direction.transpose() * direction;
         if (dtd - Matrix3::identity()).abs().max() > 1e-3 {
             return Err(VolumeError::Geometry(
-                "voxel-to-world affine has a shear; only rotations and spacings are supported".into(),
+                "voxel-to-world affine has a shear; only rotations and spacings are supported"
+                    .into(),
             ));
         }
         // Re-orthonormalise the small rounding left by float32 header storage.
@@ -143,7 +150,11 @@ impl Geometry {
     pub fn world_to_voxel(&self, world: &Point3<f64>) -> Point3<f64> {
         let d = world.coords - self.origin;
         let local = self.direction.transpose() * d;
-        Point3::new(local.x / self.spacing.x, local.y / self.spacing.y, local.z / self.spacing.z)
+        Point3::new(
+            local.x / self.spacing.x,
+            local.y / self.spacing.y,
+            local.z / self.spacing.z,
+        )
     }
 
     /// Same grid, up to `tol_mm` in any voxel-corner position.

@@ -29,6 +29,12 @@ impl<T> Volume<T> {
         Ok(Volume { geometry, data })
     }
 
+    /// For operations that size `data` from `geometry` themselves.
+    pub(crate) fn from_sized(geometry: Geometry, data: Vec<T>) -> Self {
+        debug_assert_eq!(data.len(), geometry.len());
+        Volume { geometry, data }
+    }
+
     pub fn geometry(&self) -> &Geometry {
         &self.geometry
     }
@@ -71,14 +77,20 @@ impl<T> Volume<T> {
         T: Sync,
     {
         use rayon::prelude::*;
-        Volume { geometry: self.geometry.clone(), data: self.data.par_iter().map(f).collect() }
+        Volume {
+            geometry: self.geometry.clone(),
+            data: self.data.par_iter().map(f).collect(),
+        }
     }
 }
 
 impl<T: Clone> Volume<T> {
     pub fn filled(geometry: Geometry, value: T) -> Self {
         let n = geometry.len();
-        Volume { geometry, data: vec![value; n] }
+        Volume {
+            geometry,
+            data: vec![value; n],
+        }
     }
 }
 

@@ -1,0 +1,208 @@
+//! Preview PNGs: three orthogonal mid-slices side by side, windowed grayscale, with
+//! label contours in colour. For eyeballing phantoms and results, not for measuring.
+//!
+//! Layout, left to right: axial (k fixed; columns i, rows j with the highest j on
+//! top), coronal (j fixed; columns i, rows k, highest k on top), sagittal (i fixed;
+//! columns j, rows k, highest k on top), 4 black pixels apart. Pixels are square with
+//! the grid's smallest spacing, so anisotropic voxels keep their physical aspect;
+//! image and labels are resampled by nearest neighbour. The slices cross at the
+//! centroid of the first overlay's labels, or at the grid centre without labels.
+//!
+//! Contours: a pixel of label l ≠ 0 is drawn when one of its 4 neighbours in the
+//! panel has another label or lies outside the panel. Within one overlay label l gets
+//! a fixed shade of the overlay colour: l = 1, 4, 7… the colour itself; 2, 5, … the
+//! colour halfway to white; 3, 6, … the colour at half brightness. Later overlays are
+//! drawn over earlier ones.
+
+use std::io::BufWriter;
+use std::path::Path;
+
+use vt_volume::{GrayVolume, LabelVolume, GRID_TOLERANCE_MM};
+
+use crate::imaging::ImagingError;
+
+const GAP: usize = 4;
+
+/// An RGB image, row-major, 3 bytes per pixel.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RgbImage {
+    pub width: usize,
+    pub height: usize,
+    pub pixels: Vec<u8>,
+}
+
+impl RgbImage {
+    pub fn pixel(&self, x: usize, y: usize) -> [u8; 3] {
+        let o = 3 * (y * self.width + x);
+        [self.pixels[o], self.pixels[o + 1], self.pixels[o + 2]]
+    }
+
+    fn set(&mut self, x: usize, y: usize, c: [u8; 3]) {
+        let o = 3 * (y * self.width + x);
+        self.pixels[o..o + 3].copy_from_slice(&c);
+    }
+}
+
+/// Writes the preview PNG to `path` atomically (temporary file in the same directory,
+/// then rename). `window` = (value shown black, value shown white).
+pub fn render_preview(
+    image: &GrayVolume,
+    overlays: &[(&LabelVolume, [u8; 3])],
+    window: (f32, f32),
+    path: &Path,
+) -> Result<(), ImagingError> {
+    let rgb = preview_image(image, overlays, window)?;
+    write_png(&rgb, path)
+}
+
+/// The preview as pixels (what [`render_preview`] writes).
+pub fn preview_image(image: &GrayVolume, overlays: &[(&LabelVolume, [u8; 3])], window: (f32, f32)) -> Result<RgbImage, ImagingError> {
+    let (lo, hi) = window;
+    if !(lo.is_finite() && hi.is_finite() && lo < hi) {
+        return Err(ImagingError::Parameter {
+            name: "window",
+            value: format!("({lo}, {hi})"),
+            expected: "finite (black, white) with black < white",
+        });
+    }
+    for (n, (labels, _)) in overlays.iter().enumerate() {
+        if !labels.geometry().same_grid(image.geometry(), GRID_TOLERANCE_MM) {
+            return Err(ImagingError::Grid(format!("overlay {n} is on another grid than the image")));
+        }
+    }
+    let centre = slice_centre(image, overlays);
+    let panels = panels(image, centre);
+    let width = panels.iter().map(|p| p.width).sum::<usize>() + GAP * (panels.len() - 1);
+    let height = panels.iter().map(|p| p.height).max().unwrap_or(0);
+    let mut out = RgbImage { width, height, pixels: vec![0; 3 * width * height] };
+    let mut x0 = 0;
+    for panel in &panels {
+        for y in 0..panel.height {
+            for x in 0..panel.width {
+                let g = window_grey(*image.data().get(panel.voxel[y * panel.width + x]).unwrap_or(&lo), lo, hi);
+                out.set(x0 + x, y, [g; 3]);
+            }
+        }
+        for (labels, colour) in overlays {
+            let l: Vec<u16> = panel.voxel.iter().map(|&v| labels.data()[v]).collect();
+            for y in 0..panel.height {
+                for x in 0..panel.width {
+                    if is_contour(&l, panel.width, panel.height, x, y) {
+                        out.set(x0 + x, y, shade(*colour, l[y * panel.width + x]));
+                    }
+                }
+            }
+        }
+        x0 += panel.width + GAP;
+    }
+    Ok(out)
+}
+
+/// Grey level of a value in a window: 255·(v − lo)/(hi − lo), clamped, rounded.
+pub fn window_grey(v: f32, lo: f32, hi: f32) -> u8 {
+    let t = ((v as f64 - lo as f64) / (hi as f64 - lo as f64)).clamp(0.0, 1.0);
+    (255.0 * t).round() as u8
+}
+
+/// The overlay colour shade for label `l` (see the module doc).
+pub fn shade(c: [u8; 3], l: u16) -> [u8; 3] {
+    match l % 3 {
+        1 => c,
+        2 => c.map(|v| v + (255 - v) / 2),
+        _ => c.map(|v| v / 2),
+    }
+}
+
+fn is_contour(l: &[u16], w: usize, h: usize, x: usize, y: usize) -> bool {
+    let v = l[y * w + x];
+    if v == 0 {
+        return false;
+    }
+    if x == 0 || y == 0 || x + 1 == w || y + 1 == h {
+        return true;
+    }
+    [l[y * w + x - 1], l[y * w + x + 1], l[(y - 1) * w + x], l[(y + 1) * w + x]].iter().any(|&n| n != v)
+}
+
+/// Voxel where the three slices cross.
+fn slice_centre(image: &GrayVolume, overlays: &[(&LabelVolume, [u8; 3])]) -> [usize; 3] {
+    let g = image.geometry();
+    let mid = g.dims.map(|d| (d - 1) / 2);
+    let Some((labels, _)) = overlays.first() else { return mid };
+    let (mut sum, mut n) = ([0f64; 3], 0usize);
+    for (idx, &v) in labels.data().iter().enumerate() {
+        if v != 0 {
+            let ijk = g.ijk(idx);
+            (0..3).for_each(|a| sum[a] += ijk[a] as f64);
+            n += 1;
+        }
+    }
+    if n == 0 {
+        return mid;
+    }
+    [0, 1, 2].map(|a| ((sum[a] / n as f64).round() as usize).min(g.dims[a] - 1))
+}
+
+/// One slice: for each pixel (row-major), the linear voxel index it shows.
+struct Panel {
+    width: usize,
+    height: usize,
+    voxel: Vec<usize>,
+}
+
+fn panels(image: &GrayVolume, c: [usize; 3]) -> Vec<Panel> {
+    let g = image.geometry();
+    let sp = [g.spacing.x, g.spacing.y, g.spacing.z];
+    let pixel = sp.iter().cloned().fold(f64::INFINITY, f64::min);
+    let n_px = |a: usize| ((g.dims[a] as f64 * sp[a] / pixel).round() as usize).max(1);
+    // Voxel index along axis `a` shown at pixel `p` (flipped: first pixel = last voxel).
+    let at = |a: usize, p: usize, flip: bool| {
+        let v = (((p as f64 + 0.5) * pixel / sp[a]).floor() as usize).min(g.dims[a] - 1);
+        if flip {
+            g.dims[a] - 1 - v
+        } else {
+            v
+        }
+    };
+    // (column axis, row axis, fixed axis)
+    [(0, 1, 2), (0, 2, 1), (1, 2, 0)]
+        .iter()
+        .map(|&(col, row, fixed)| {
+            let (width, height) = (n_px(col), n_px(row));
+            let mut voxel = Vec::with_capacity(width * height);
+            for y in 0..height {
+                for x in 0..width {
+                    let mut ijk = [0usize; 3];
+                    ijk[col] = at(col, x, false);
+                    ijk[row] = at(row, y, true);
+                    ijk[fixed] = c[fixed];
+                    voxel.push(g.index(ijk[0], ijk[1], ijk[2]));
+                }
+            }
+            Panel { width, height, voxel }
+        })
+        .collect()
+}
+
+pub fn write_png(img: &RgbImage, path: &Path) -> Result<(), ImagingError> {
+    let fail = |message: String| ImagingError::Output { path: path.to_path_buf(), message };
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    let tmp = tempfile::NamedTempFile::new_in(dir).map_err(|e| fail(format!("cannot create a temporary file: {e}")))?;
+    {
+        let mut enc = png::Encoder::new(BufWriter::new(tmp.as_file()), img.width as u32, img.height as u32);
+        enc.set_color(png::ColorType::Rgb);
+        enc.set_depth(png::BitDepth::Eight);
+        let mut writer = enc.write_header().map_err(|e| fail(format!("PNG header: {e}")))?;
+        writer.write_image_data(&img.pixels).map_err(|e| fail(format!("PNG data: {e}")))?;
+        writer.finish().map_err(|e| fail(format!("PNG end: {e}")))?;
+    }
+    tmp.persist(path).map_err(|e| fail(format!("cannot rename the temporary file into place: {e}")))?;
+    Ok(())
+}
+
+#[cfg(test)]
+#[path = "preview_tests.rs"]
+mod tests;
