@@ -87,10 +87,14 @@ fn five_dimensional_file_is_a_clear_error() {
     let dir = tempfile::tempdir().unwrap();
     let p = write_small_nii(dir.path(), "vector.nii");
     let mut bytes = fs::read(&p).unwrap();
-    // dim[0] = 5 with dim[5] = 1 keeps the byte count; a scalar reader must refuse it.
+    // A 3-component vector image (as Greedy writes warps): dim[0] = 5, dim[5] = 3,
+    // with all three components' bytes present. A scalar reader must refuse it.
     patch_i16(&mut bytes, 40, 5);
     patch_i16(&mut bytes, 48, 1);
-    patch_i16(&mut bytes, 50, 1);
+    patch_i16(&mut bytes, 50, 3);
+    let data = bytes[352..].to_vec();
+    bytes.extend_from_slice(&data);
+    bytes.extend_from_slice(&data);
     fs::write(&p, &bytes).unwrap();
     let out = valvetrack(&[&"convert", &p, &dir.path().join("o.nii")]);
     assert_clear_error(&out, &["vector.nii", "dim"]);

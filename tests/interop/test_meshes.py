@@ -135,7 +135,8 @@ def test_meshio_written_files_read(tmp_path, ext, binary_file, binary):
     run("convert", src, out)
     p, t, _, _ = read_vtk(out)
     assert p.shape == (4, 3)
-    np.testing.assert_allclose(p, pts, atol=1e-6)
+    # STL is a triangle soup: after merging, vertices come in order of first use.
+    np.testing.assert_allclose(np.array(sorted(map(tuple, p))), np.array(sorted(map(tuple, pts))), atol=1e-6)
     # STL stores a triangle soup; after merging, each triangle must have the same corners.
     corners = lambda P, T: {tuple(sorted(map(tuple, np.round(P[x], 6)))) for x in T}
     assert corners(p, t) == corners(pts, tris)

@@ -16,6 +16,9 @@ pub struct Tissue {
     pub wall: f32,
     /// Myocardium / surrounding soft tissue outside the root.
     pub myocardium: f32,
+    /// Periaortic fat beyond the myocardium layer (fills the rest of the field of
+    /// view: without it the outside would read as contrast blood in CT).
+    pub fat: f32,
     /// Unit normal of the nearest leaflet mid-surface (either sign), when `leaflet > 0`:
     /// echo from a leaflet depends on the angle between this normal and the beam.
     pub leaflet_normal: Option<Vector3<f64>>,

@@ -122,6 +122,10 @@ fn bicuspid_has_a_fused_longer_cusp_with_a_raphe() {
         let coaptation = coaptation_height(g, &ph.layout, &ph.closed_valve_mesh, k, 0.45, 1.15 * ph.thickness_mm).unwrap();
         within("BAV coaptation height", coaptation, 4.0, 6.0);
     }
+    // Closure strain stays in the trileaflet's regime: radial ≫ circumferential.
+    let (radial, circ, _) = stretch_medians(g);
+    within("BAV median radial stretch", radial, 1.15, 1.35);
+    within("BAV median circumferential stretch", circ, 0.95, 1.08);
     // Asymmetric variant: N cusp 150°.
     let mut spec = PhantomSpec::new(ValveType::Bav, Age::Adult);
     spec.params.bav_nonfused_angle_deg = 150.0;
@@ -149,6 +153,12 @@ fn unicuspid_is_stenotic() {
         let bump = g.attachment_height(&g.cusps[0], u) - h_c * (1.0 - (std::f64::consts::PI * u).sin());
         within("vestigial raphe / H_c", bump / h_c, 0.29, 0.31);
     }
+    // Closing the ellipse to a slit shortens the free edge (38.2 → 33.8 mm) and the far-side
+    // belly: circumferential compression, radial stretch as in the other valves.
+    let (radial, circ, areal) = stretch_medians(g);
+    within("UAV median radial stretch", radial, 1.1, 1.3);
+    within("UAV median circumferential stretch", circ, 0.85, 0.95);
+    within("UAV median areal stretch", areal, 0.95, 1.2);
     let ped = build(ValveType::Uav, Age::Pediatric, 8);
     let s = ped.spec.params.scale;
     within("pediatric UAV orifice / s²", orifice_area(&ped.geometry, ValveState::Open) / (s * s), 50.0, 150.0);

@@ -210,6 +210,12 @@ impl ValveGeometry {
         cusp.belly_sag_factor + (1.0 - cusp.belly_sag_factor) * near
     }
 
+    /// Ridge height seen with twice the raphe width (0 on cusps without a raphe).
+    fn raphe_shoulder(&self, cusp: &Cusp, u: f64) -> f64 {
+        let phi = cusp.angle_at(u);
+        cusp.raphes.iter().map(|r| r.height * (-((phi - r.angle) / (2.0 * r.width)).powi(2)).exp()).sum()
+    }
+
     fn closed_point(&self, cusp: &Cusp, u: f64, v: f64) -> Point3<f64> {
         let section = self.closed_section(cusp, u);
         let vb = section.belly_fraction;
@@ -249,7 +255,13 @@ impl ValveGeometry {
             OpenShape::Circle { .. } => radial(cusp.angle_at(u)),
             OpenShape::Ellipse { .. } => Vector3::z(),
         };
-        let control = Point3::from((a.coords + f.coords) * 0.5) + bow * (self.params.open_belly_bow * (PI * u).sin());
+        // Beside a raphe the attachment climbs steeply; lowering the control point by the
+        // (widened) ridge height makes the open leaflet leave the ridge across its flank
+        // rather than along it, as the closed one does. Without this the open radial and
+        // circumferential tangents are nearly parallel there and closure shears the tissue
+        // by an implausible amount (E ≈ 15).
+        let control = Point3::from((a.coords + f.coords) * 0.5) + bow * (self.params.open_belly_bow * (PI * u).sin())
+            - Vector3::z() * self.raphe_shoulder(cusp, u);
         QuadraticBezier { p0: a, p1: control, p2: f }.at_length_fraction(v)
     }
 

@@ -14,7 +14,7 @@
 //! colour halfway to white; 3, 6, … the colour at half brightness. Later overlays are
 //! drawn over earlier ones.
 
-use std::io::BufWriter;
+
 use std::path::Path;
 
 use vt_volume::{GrayVolume, LabelVolume, GRID_TOLERANCE_MM};
@@ -184,23 +184,19 @@ fn panels(image: &GrayVolume, c: [usize; 3]) -> Vec<Panel> {
         .collect()
 }
 
+/// Writes `img` as an 8-bit RGB PNG, atomically.
 pub fn write_png(img: &RgbImage, path: &Path) -> Result<(), ImagingError> {
     let fail = |message: String| ImagingError::Output { path: path.to_path_buf(), message };
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d,
-        _ => Path::new("."),
-    };
-    let tmp = tempfile::NamedTempFile::new_in(dir).map_err(|e| fail(format!("cannot create a temporary file: {e}")))?;
+    let mut encoded = Vec::new();
     {
-        let mut enc = png::Encoder::new(BufWriter::new(tmp.as_file()), img.width as u32, img.height as u32);
+        let mut enc = png::Encoder::new(&mut encoded, img.width as u32, img.height as u32);
         enc.set_color(png::ColorType::Rgb);
         enc.set_depth(png::BitDepth::Eight);
         let mut writer = enc.write_header().map_err(|e| fail(format!("PNG header: {e}")))?;
         writer.write_image_data(&img.pixels).map_err(|e| fail(format!("PNG data: {e}")))?;
         writer.finish().map_err(|e| fail(format!("PNG end: {e}")))?;
     }
-    tmp.persist(path).map_err(|e| fail(format!("cannot rename the temporary file into place: {e}")))?;
-    Ok(())
+    vt_atomic_file::write_bytes(path, &encoded).map_err(|e| fail(e.to_string()))
 }
 
 #[cfg(test)]

@@ -100,7 +100,9 @@ impl Anatomy for StateAnatomy {
         let d = self.wall_distance(&q);
         let wall = self.params.wall_thickness;
         tissue.wall = slab(d, 0.0, wall, blur) as f32;
-        tissue.myocardium = slab(d, wall, wall + self.params.myocardium_thickness, blur) as f32;
+        let myocardium_end = wall + self.params.myocardium_thickness;
+        tissue.myocardium = slab(d, wall, myocardium_end, blur) as f32;
+        tissue.fat = slab(d, myocardium_end, f64::INFINITY, blur) as f32;
         tissue
     }
 

@@ -16,10 +16,10 @@ mod stl;
 mod values;
 mod vtk_read;
 mod vtk_write;
+mod vtp_binary;
 mod vtp_read;
 mod vtp_write;
 
-use std::io::Write;
 use std::path::Path;
 
 use crate::{MeshError, TriMesh};
@@ -68,7 +68,7 @@ pub fn read_mesh(path: impl AsRef<Path>) -> Result<TriMesh, MeshError> {
     parse(&bytes, path)
 }
 
-/// Writes `mesh` in `format` atomically (temporary file in the same directory, then rename).
+/// Writes `mesh` in `format` atomically (vt-atomic-file: temporary file, then rename).
 pub fn write_mesh(path: impl AsRef<Path>, mesh: &TriMesh, format: MeshFormat) -> Result<(), MeshError> {
     let path = path.as_ref();
     mesh.validate()?;
@@ -111,20 +111,13 @@ pub(crate) fn file_error(path: &Path, message: impl Into<String>) -> MeshError {
 }
 
 fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), MeshError> {
-    let io_err = |source| MeshError::Io {
+    vt_atomic_file::write_bytes(path, bytes).map_err(|source| MeshError::Io {
         path: path.to_path_buf(),
         source,
-    };
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d,
-        _ => Path::new("."),
-    };
-    let mut tmp = tempfile::NamedTempFile::new_in(dir).map_err(io_err)?;
-    tmp.write_all(bytes).map_err(io_err)?;
-    tmp.as_file().sync_all().map_err(io_err)?;
-    tmp.persist(path).map_err(|e| io_err(e.error))?;
-    Ok(())
+    })
 }
 
 #[cfg(test)]
 mod tests;
+#[cfg(test)]
+mod tests_vtk;

@@ -11,7 +11,8 @@ use super::file_error;
 use crate::{MeshError, TriMesh};
 
 pub(crate) fn parse(bytes: &[u8], path: &Path) -> Result<TriMesh, MeshError> {
-    let mut reader = std::io::Cursor::new(bytes);
+    let named = name_anonymous_solid(bytes);
+    let mut reader = std::io::Cursor::new(named.as_deref().unwrap_or(bytes));
     let stl = stl_io::read_stl(&mut reader).map_err(|e| file_error(path, format!("STL: {e}")))?;
     let mut raw = RawMesh {
         vertices: stl
@@ -31,4 +32,17 @@ pub(crate) fn parse(bytes: &[u8], path: &Path) -> Result<TriMesh, MeshError> {
         raw.push_face(FaceKind::Polygon, ids);
     }
     raw.into_trimesh(path, "STL")
+}
+
+/// stl_io only recognises ASCII STL whose first line names the solid ("solid NAME");
+/// meshio and other writers emit a bare "solid". Such a file gets a name added.
+fn name_anonymous_solid(bytes: &[u8]) -> Option<Vec<u8>> {
+    let rest = bytes.strip_prefix(b"solid")?;
+    let line_end = rest.iter().position(|&b| b == b'\n')?;
+    if !rest[..line_end].iter().all(|b| b.is_ascii_whitespace()) {
+        return None;
+    }
+    let mut named = b"solid unnamed".to_vec();
+    named.extend_from_slice(&rest[line_end..]);
+    Some(named)
 }

@@ -29,6 +29,8 @@ pub struct CtParams {
     pub wall_hu: f64,
     /// Myocardium / surrounding soft tissue. Default 125.
     pub myocardium_hu: f64,
+    /// Periaortic fat. Default −100.
+    pub fat_hu: f64,
     /// System PSF σ per grid axis, mm. Default [0.3, 0.3, 0.4].
     pub psf_sigma_mm: [f64; 3],
     /// Target noise SD, HU. Default 30 (adult); [`CtParams::pediatric`] uses 45.
@@ -44,6 +46,7 @@ impl Default for CtParams {
             leaflet_hu: 70.0,
             wall_hu: 115.0,
             myocardium_hu: 125.0,
+            fat_hu: -100.0,
             psf_sigma_mm: [0.3, 0.3, 0.4],
             noise_sd_hu: 30.0,
             noise_correlation_voxels: 0.75,
@@ -68,6 +71,7 @@ impl CtParams {
             ("leaflet_hu", self.leaflet_hu),
             ("wall_hu", self.wall_hu),
             ("myocardium_hu", self.myocardium_hu),
+            ("fat_hu", self.fat_hu),
         ] {
             check_range(name, v, -1024.0, 4000.0, "HU in −1024..4000")?;
         }
@@ -96,6 +100,7 @@ pub fn render_ct(anatomies: &[&dyn Anatomy], grid: &Geometry, params: &CtParams,
             (tissue.leaflet.data()[idx] as f64 * params.leaflet_hu
                 + tissue.wall.data()[idx] as f64 * params.wall_hu
                 + tissue.myocardium.data()[idx] as f64 * params.myocardium_hu
+                + tissue.fat.data()[idx] as f64 * params.fat_hu
                 + tissue.blood(idx) as f64 * params.blood_hu) as f32
         })
         .collect();

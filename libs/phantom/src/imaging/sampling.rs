@@ -7,12 +7,13 @@ use vt_volume::{Geometry, GrayVolume, LabelVolume};
 use crate::anatomy::{Anatomy, Tissue};
 
 /// Per-voxel tissue of an anatomy on one grid. Fractions are in [0, 1]; blood is
-/// whatever is left (`1 − leaflet − wall − myocardium`, at least 0).
+/// whatever is left (`1 − leaflet − wall − myocardium − fat`, at least 0).
 #[derive(Debug, Clone)]
 pub struct TissueVolumes {
     pub leaflet: GrayVolume,
     pub wall: GrayVolume,
     pub myocardium: GrayVolume,
+    pub fat: GrayVolume,
     /// Unit leaflet normal per voxel (either sign); `[0, 0, 0]` where the anatomy gave none.
     pub leaflet_normal: Vec<[f32; 3]>,
     /// Nearest-leaflet label per voxel (0 where none).
@@ -31,7 +32,8 @@ impl TissueVolumes {
 
     /// Total non-blood fraction of voxel `index`, at most 1.
     pub fn soft_tissue(&self, index: usize) -> f32 {
-        (self.leaflet.data()[index] + self.wall.data()[index] + self.myocardium.data()[index]).min(1.0)
+        (self.leaflet.data()[index] + self.wall.data()[index] + self.myocardium.data()[index] + self.fat.data()[index])
+            .min(1.0)
     }
 
     /// Leaflet segmentation: the leaflet label where the leaflet fraction is at least
@@ -55,16 +57,7 @@ pub(crate) fn voxel_size_mm(grid: &Geometry) -> f64 {
 /// Each voxel is computed by one task from the anatomy only, so the result does not
 /// depend on the thread count.
 pub fn sample_tissue(anatomy: &dyn Anatomy, grid: &Geometry) -> TissueVolumes {
-    let voxel_mm = voxel_size_mm(grid);
-    let tissue: Vec<Tissue> = (0..grid.len())
-        .into_par_iter()
-        .map(|index| {
-            let [i, j, k] = grid.ijk(index);
-            let world = grid.voxel_to_world(&Point3::new(i as f64, j as f64, k as f64));
-            anatomy.tissue_at(&world, voxel_mm)
-        })
-        .collect();
-    split(grid, &tissue, 1.0, None)
+    sample(&[anatomy], grid)
 }
 
 /// Tissue averaged over several sub-frames of a moving anatomy: the CT motion-blur
@@ -72,60 +65,65 @@ pub fn sample_tissue(anatomy: &dyn Anatomy, grid: &Geometry) -> TissueVolumes {
 /// and labels are those of the middle sub-frame, since an average has none.
 /// Returns `None` when `anatomies` is empty.
 pub fn sample_tissue_mean(anatomies: &[&dyn Anatomy], grid: &Geometry) -> Option<TissueVolumes> {
-    let middle = anatomies.len() / 2;
-    let centre = sample_tissue(*anatomies.get(middle)?, grid);
-    if anatomies.len() == 1 {
-        return Some(centre);
-    }
+    (!anatomies.is_empty()).then(|| sample(anatomies, grid))
+}
+
+/// What one voxel keeps: 32 bytes instead of a full `Tissue`, for large CT grids.
+#[derive(Clone, Copy)]
+struct VoxelTissue {
+    fractions: [f32; 4],
+    normal: [f32; 3],
+    label: u16,
+}
+
+fn sample(anatomies: &[&dyn Anatomy], grid: &Geometry) -> TissueVolumes {
     let voxel_mm = voxel_size_mm(grid);
-    let weight = 1.0 / anatomies.len() as f32;
-    let summed: Vec<Tissue> = (0..grid.len())
+    let middle = anatomies.len() / 2;
+    let weight = 1.0 / anatomies.len().max(1) as f32;
+    let voxels: Vec<VoxelTissue> = (0..grid.len())
         .into_par_iter()
         .map(|index| {
             let [i, j, k] = grid.ijk(index);
             let world = grid.voxel_to_world(&Point3::new(i as f64, j as f64, k as f64));
-            let mut sum = Tissue::default();
+            let mut v = VoxelTissue { fractions: [0.0; 4], normal: [0.0; 3], label: 0 };
             // Sequential over sub-frames in a fixed order: same bits on any thread count.
-            for anatomy in anatomies {
+            for (n, anatomy) in anatomies.iter().enumerate() {
                 let t = anatomy.tissue_at(&world, voxel_mm);
-                sum.leaflet += t.leaflet;
-                sum.wall += t.wall;
-                sum.myocardium += t.myocardium;
+                v.fractions[0] += t.leaflet;
+                v.fractions[1] += t.wall;
+                v.fractions[2] += t.myocardium;
+                v.fractions[3] += t.fat;
+                if n == middle {
+                    v.normal = unit_normal(&t);
+                    v.label = t.leaflet_label;
+                }
             }
-            sum
+            v.fractions = v.fractions.map(|f| (f * weight).clamp(0.0, 1.0));
+            v
         })
         .collect();
-    Some(split(grid, &summed, weight, Some(&centre)))
-}
-
-fn split(grid: &Geometry, tissue: &[Tissue], weight: f32, labels_from: Option<&TissueVolumes>) -> TissueVolumes {
-    let field = |f: fn(&Tissue) -> f32| {
-        let data = tissue.iter().map(|t| (f(t) * weight).clamp(0.0, 1.0)).collect();
+    let field = |a: usize| {
+        let data = voxels.par_iter().map(|v| v.fractions[a]).collect();
         GrayVolume::from_vec(grid.clone(), data).expect("one value per voxel of the grid")
     };
-    let (leaflet_normal, leaflet_label) = match labels_from {
-        Some(src) => (src.leaflet_normal.clone(), src.leaflet_label.clone()),
-        None => {
-            let normals = tissue
-                .iter()
-                .map(|t| match t.leaflet_normal {
-                    Some(n) if t.leaflet > 0.0 && n.norm() > 0.0 => {
-                        let n = n.normalize();
-                        [n.x as f32, n.y as f32, n.z as f32]
-                    }
-                    _ => [0.0; 3],
-                })
-                .collect();
-            let labels = tissue.iter().map(|t| t.leaflet_label).collect();
-            (normals, LabelVolume::from_vec(grid.clone(), labels).expect("one label per voxel of the grid"))
-        }
-    };
+    let labels = voxels.par_iter().map(|v| v.label).collect();
     TissueVolumes {
-        leaflet: field(|t| t.leaflet),
-        wall: field(|t| t.wall),
-        myocardium: field(|t| t.myocardium),
-        leaflet_normal,
-        leaflet_label,
+        leaflet: field(0),
+        wall: field(1),
+        myocardium: field(2),
+        fat: field(3),
+        leaflet_normal: voxels.par_iter().map(|v| v.normal).collect(),
+        leaflet_label: LabelVolume::from_vec(grid.clone(), labels).expect("one label per voxel of the grid"),
+    }
+}
+
+fn unit_normal(t: &Tissue) -> [f32; 3] {
+    match t.leaflet_normal {
+        Some(n) if t.leaflet > 0.0 && n.norm() > 0.0 => {
+            let n = n.normalize();
+            [n.x as f32, n.y as f32, n.z as f32]
+        }
+        _ => [0.0; 3],
     }
 }
 

@@ -73,6 +73,8 @@ pub struct TeeParams {
     pub wall_db: f64,
     /// Default −15 dB.
     pub myocardium_db: f64,
+    /// Periaortic fat, echogenic: default −12 dB.
+    pub fat_db: f64,
     /// Default −50 dB (35 dB below myocardium).
     pub blood_db: f64,
     /// Dropout floor ε: the leaflet echo amplitude when the beam runs along the leaflet. Default 0.1.
@@ -115,6 +117,7 @@ impl Default for TeeParams {
             leaflet_db: 0.0,
             wall_db: -3.0,
             myocardium_db: -15.0,
+            fat_db: -12.0,
             blood_db: -50.0,
             dropout_floor: 0.1,
             dropout_exponent: 1.5,
@@ -149,6 +152,7 @@ impl TeeParams {
             ("leaflet_db", self.leaflet_db),
             ("wall_db", self.wall_db),
             ("myocardium_db", self.myocardium_db),
+            ("fat_db", self.fat_db),
             ("blood_db", self.blood_db),
             ("haze_db", self.haze_db),
             ("top_db", self.top_db),
@@ -227,7 +231,8 @@ pub fn render_tee_envelope(anatomy: &dyn Anatomy, grid: &Geometry, params: &TeeP
 fn backscatter_power(tissue: &TissueVolumes, sector: &Sector, params: &TeeParams) -> (Vec<f32>, Vec<f32>) {
     let grid = tissue.geometry();
     let lin = |db: f64| 10f64.powf(db / 10.0);
-    let (pl, pw, pm, pb) = (lin(params.leaflet_db), lin(params.wall_db), lin(params.myocardium_db), lin(params.blood_db));
+    let (pl, pw, pm, pf, pb) =
+        (lin(params.leaflet_db), lin(params.wall_db), lin(params.myocardium_db), lin(params.fat_db), lin(params.blood_db));
     let power = (0..grid.len())
         .into_par_iter()
         .map(|idx| {
@@ -244,6 +249,7 @@ fn backscatter_power(tissue: &TissueVolumes, sector: &Sector, params: &TeeParams
             let p = tissue.leaflet.data()[idx] as f64 * pl * dropout * dropout
                 + tissue.wall.data()[idx] as f64 * pw
                 + tissue.myocardium.data()[idx] as f64 * pm
+                + tissue.fat.data()[idx] as f64 * pf
                 + tissue.blood(idx) as f64 * pb;
             p as f32
         })

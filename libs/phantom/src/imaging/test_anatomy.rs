@@ -63,6 +63,7 @@ impl Anatomy for SlabInCylinder {
             leaflet,
             wall,
             myocardium,
+            fat: 0.0,
             leaflet_normal: (leaflet > 0.0).then_some(self.normal),
             leaflet_label: if leaflet > 0.0 { self.label } else { 0 },
         }
