@@ -25,9 +25,7 @@ impl ProgressBars {
         } else {
             "{spinner} {msg:<28} {elapsed}"
         };
-        ProgressStyle::with_template(template)
-            .unwrap_or_else(|_| ProgressStyle::default_bar())
-            .progress_chars("=> ")
+        ProgressStyle::with_template(template).unwrap_or_else(|_| ProgressStyle::default_bar()).progress_chars("=> ")
     }
 }
 

@@ -104,8 +104,7 @@ fn five_dimensional_file_is_a_clear_error() {
 fn not_a_nifti_file_is_a_clear_error() {
     let dir = tempfile::tempdir().unwrap();
     let p = dir.path().join("text.nii");
-    fs::write(&p, "this is not an image, just some text that is long enough to look like a header ".repeat(8))
-        .unwrap();
+    fs::write(&p, "this is not an image, just some text that is long enough to look like a header ".repeat(8)).unwrap();
     let out = valvetrack(&[&"info", &p]);
     assert_clear_error(&out, &["text.nii"]);
 }
@@ -192,6 +191,7 @@ fn phantom_is_reproducible_bit_for_bit_and_seed_dependent() {
     assert!(a.len() >= 8, "expected a complete case, got {:?}", a.iter().map(|f| &f.0).collect::<Vec<_>>());
     assert_eq!(a, b, "same seed, different thread count: outputs differ");
     let c = run("c", "6", "2");
-    let image = |files: &[(PathBuf, Vec<u8>)]| files.iter().find(|f| f.0 == Path::new("open.nii.gz")).unwrap().1.clone();
+    let image =
+        |files: &[(PathBuf, Vec<u8>)]| files.iter().find(|f| f.0 == Path::new("open.nii.gz")).unwrap().1.clone();
     assert_ne!(image(&a), image(&c), "another seed must give another image");
 }

@@ -30,9 +30,8 @@ pub struct Args {
 fn parse_label_names(s: &str) -> Result<BTreeMap<String, u16>, String> {
     s.split(',')
         .map(|pair| {
-            let (name, value) = pair
-                .split_once('=')
-                .ok_or_else(|| format!("'{pair}': expected NAME=VALUE, e.g. L=1"))?;
+            let (name, value) =
+                pair.split_once('=').ok_or_else(|| format!("'{pair}': expected NAME=VALUE, e.g. L=1"))?;
             let value: u16 = value.trim().parse().map_err(|_| format!("'{pair}': label value must be 1–65535"))?;
             Ok((name.trim().to_string(), value))
         })

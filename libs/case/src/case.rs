@@ -42,39 +42,18 @@ impl Case {
     pub fn new(manifest_path: impl AsRef<Path>, manifest: Manifest) -> Result<Case, CaseError> {
         let manifest_path = manifest_path.as_ref().to_path_buf();
         validate_manifest(&manifest, &manifest_path)?;
-        let absolute = std::path::absolute(&manifest_path).map_err(|source| CaseError::Io {
-            path: manifest_path.clone(),
-            source,
-        })?;
-        let dir = absolute
-            .parent()
-            .map(Path::to_path_buf)
-            .unwrap_or_else(|| PathBuf::from("/"));
+        let absolute = std::path::absolute(&manifest_path)
+            .map_err(|source| CaseError::Io { path: manifest_path.clone(), source })?;
+        let dir = absolute.parent().map(Path::to_path_buf).unwrap_or_else(|| PathBuf::from("/"));
         let resolve = |p: &Path| if p.is_absolute() { p.to_path_buf() } else { dir.join(p) };
         let (open, closed) = match (&manifest.image, &manifest.open_image, &manifest.closed_image) {
             (Some(cine), _, _) => (
-                ImageRef {
-                    field: "image",
-                    path: resolve(cine),
-                    frame: manifest.open_frame,
-                },
-                ImageRef {
-                    field: "image",
-                    path: resolve(cine),
-                    frame: manifest.closed_frame,
-                },
+                ImageRef { field: "image", path: resolve(cine), frame: manifest.open_frame },
+                ImageRef { field: "image", path: resolve(cine), frame: manifest.closed_frame },
             ),
             (None, Some(o), Some(c)) => (
-                ImageRef {
-                    field: "open_image",
-                    path: resolve(o),
-                    frame: None,
-                },
-                ImageRef {
-                    field: "closed_image",
-                    path: resolve(c),
-                    frame: None,
-                },
+                ImageRef { field: "open_image", path: resolve(o), frame: None },
+                ImageRef { field: "closed_image", path: resolve(c), frame: None },
             ),
             _ => {
                 return Err(CaseError::Manifest {
@@ -83,13 +62,7 @@ impl Case {
                 })
             }
         };
-        Ok(Case {
-            manifest_path,
-            dir,
-            manifest,
-            open,
-            closed,
-        })
+        Ok(Case { manifest_path, dir, manifest, open, closed })
     }
 
     /// A manifest path made absolute: relative paths are relative to the manifest's directory.
@@ -146,9 +119,7 @@ impl Case {
         let Some(path) = self.closed_segmentation() else {
             return Ok(None);
         };
-        read_labels(&path, None)
-            .map(Some)
-            .map_err(|source| self.volume_error("closed_segmentation", &path, source))
+        read_labels(&path, None).map(Some).map_err(|source| self.volume_error("closed_segmentation", &path, source))
     }
 
     pub(crate) fn volume_error(&self, field: &str, file: &Path, source: vt_volume::VolumeError) -> CaseError {

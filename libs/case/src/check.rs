@@ -33,10 +33,7 @@ impl fmt::Display for GridSummary {
         let [x, y, z] = self.dims;
         let [sx, sy, sz] = self.spacing_mm;
         let [ox, oy, oz] = self.origin_mm;
-        write!(
-            f,
-            "{x}×{y}×{z} voxels, spacing {sx:.3}×{sy:.3}×{sz:.3} mm, origin ({ox:.2}, {oy:.2}, {oz:.2}) mm"
-        )
+        write!(f, "{x}×{y}×{z} voxels, spacing {sx:.3}×{sy:.3}×{sz:.3} mm, origin ({ox:.2}, {oy:.2}, {oz:.2}) mm")
     }
 }
 
@@ -82,13 +79,7 @@ pub struct CaseSummary {
 
 impl fmt::Display for CaseSummary {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        writeln!(
-            f,
-            "case {} ({}, {})",
-            self.case_id,
-            self.group.as_str(),
-            self.modality.as_str()
-        )?;
+        writeln!(f, "case {} ({}, {})", self.case_id, self.group.as_str(), self.modality.as_str())?;
         writeln!(f, "  manifest: {}", self.manifest.display())?;
         for file in &self.files {
             let frame = match file.frame {
@@ -100,34 +91,14 @@ impl fmt::Display for CaseSummary {
         }
         writeln!(f, "  leaflets:")?;
         for l in &self.leaflets {
-            let closed = l
-                .closed_voxels
-                .map(|n| format!(", closed {n} voxels"))
-                .unwrap_or_default();
-            writeln!(
-                f,
-                "    {} = label {}: open {} voxels{closed}",
-                l.name, l.label, l.open_voxels
-            )?;
+            let closed = l.closed_voxels.map(|n| format!(", closed {n} voxels")).unwrap_or_default();
+            writeln!(f, "    {} = label {}: open {} voxels{closed}", l.name, l.label, l.open_voxels)?;
         }
         let default = |d: bool| if d { " (group default)" } else { "" };
-        writeln!(
-            f,
-            "  thickness: {} mm{}",
-            self.thickness_mm,
-            default(self.thickness_is_default)
-        )?;
-        writeln!(
-            f,
-            "  pressure: {} mmHg{}",
-            self.pressure_mmhg,
-            default(self.pressure_is_default)
-        )?;
+        writeln!(f, "  thickness: {} mm{}", self.thickness_mm, default(self.thickness_is_default))?;
+        writeln!(f, "  pressure: {} mmHg{}", self.pressure_mmhg, default(self.pressure_is_default))?;
         if !self.has_closed_segmentation {
-            writeln!(
-                f,
-                "  no closed_segmentation: evaluation against a manual closed segmentation is off"
-            )?;
+            writeln!(f, "  no closed_segmentation: evaluation against a manual closed segmentation is off")?;
         }
         if self.warnings.is_empty() {
             write!(f, "  no warnings")
@@ -160,11 +131,7 @@ pub fn check_case(path: impl AsRef<Path>) -> Result<CaseSummary, CaseError> {
 
     let open_seg_path = case.open_segmentation();
     let open_seg = case.read_open_segmentation()?;
-    let open_seg_ref = ImageRef {
-        field: "open_segmentation",
-        path: open_seg_path.clone(),
-        frame: None,
-    };
+    let open_seg_ref = ImageRef { field: "open_segmentation", path: open_seg_path.clone(), frame: None };
     same_grid(&case, (&images[0], &open_grid), (&open_seg_ref, open_seg.geometry()))?;
     check_labels(&case, "open_segmentation", &open_seg_path, &open_seg)?;
     files.push(file_summary(&open_seg_ref, 1, open_seg.geometry()));
@@ -172,11 +139,7 @@ pub fn check_case(path: impl AsRef<Path>) -> Result<CaseSummary, CaseError> {
 
     let mut closed_counts = None;
     if let (Some(seg_path), Some(seg)) = (case.closed_segmentation(), case.read_closed_segmentation()?) {
-        let seg_ref = ImageRef {
-            field: "closed_segmentation",
-            path: seg_path.clone(),
-            frame: None,
-        };
+        let seg_ref = ImageRef { field: "closed_segmentation", path: seg_path.clone(), frame: None };
         same_grid(&case, (&images[1], &closed_grid), (&seg_ref, seg.geometry()))?;
         check_labels(&case, "closed_segmentation", &seg_path, &seg)?;
         files.push(file_summary(&seg_ref, 1, seg.geometry()));
@@ -286,17 +249,9 @@ fn same_grid(case: &Case, a: (&ImageRef, &Geometry), b: (&ImageRef, &Geometry)) 
         s
     };
     let side = |(image, grid): (&ImageRef, &Geometry)| {
-        Box::new(GridSide {
-            field: image.field.into(),
-            file: image.path.clone(),
-            grid: describe(grid),
-        })
+        Box::new(GridSide { field: image.field.into(), file: image.path.clone(), grid: describe(grid) })
     };
-    Err(CaseError::GridMismatch {
-        manifest: case.manifest_path.clone(),
-        a: side(a),
-        b: side(b),
-    })
+    Err(CaseError::GridMismatch { manifest: case.manifest_path.clone(), a: side(a), b: side(b) })
 }
 
 /// Voxel count per non-zero label.
@@ -305,21 +260,15 @@ fn label_counts(labels: &LabelVolume) -> BTreeMap<u16, u64> {
     for &v in labels.data() {
         counts[v as usize] += 1;
     }
-    (1..counts.len())
-        .filter(|&l| counts[l] > 0)
-        .map(|l| (l as u16, counts[l]))
-        .collect()
+    (1..counts.len()).filter(|&l| counts[l] > 0).map(|l| (l as u16, counts[l])).collect()
 }
 
 /// Every leaflet label present, every present label a leaflet.
 fn check_labels(case: &Case, field: &str, path: &Path, labels: &LabelVolume) -> Result<(), CaseError> {
     let present = labels.labels();
     let leaflets = &case.manifest.leaflet_labels;
-    let missing: Vec<String> = leaflets
-        .iter()
-        .filter(|(_, v)| present.binary_search(v).is_err())
-        .map(|(n, v)| format!("{n} = {v}"))
-        .collect();
+    let missing: Vec<String> =
+        leaflets.iter().filter(|(_, v)| present.binary_search(v).is_err()).map(|(n, v)| format!("{n} = {v}")).collect();
     if !missing.is_empty() {
         return Err(CaseError::MissingLeafletLabels {
             manifest: case.manifest_path.clone(),
@@ -328,11 +277,8 @@ fn check_labels(case: &Case, field: &str, path: &Path, labels: &LabelVolume) -> 
             missing: missing.join(", "),
         });
     }
-    let unmapped: Vec<String> = present
-        .iter()
-        .filter(|v| !leaflets.values().any(|l| l == *v))
-        .map(|v| v.to_string())
-        .collect();
+    let unmapped: Vec<String> =
+        present.iter().filter(|v| !leaflets.values().any(|l| l == *v)).map(|v| v.to_string()).collect();
     if !unmapped.is_empty() {
         return Err(CaseError::UnmappedLabels {
             manifest: case.manifest_path.clone(),

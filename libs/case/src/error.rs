@@ -45,63 +45,35 @@ pub enum CaseError {
 
     /// A key holds a value of the wrong kind or an invalid value.
     #[error("{}: field `{field}`: {message}", path.display())]
-    Field {
-        path: PathBuf,
-        field: String,
-        message: String,
-    },
+    Field { path: PathBuf, field: String, message: String },
 
     /// A file named by the manifest cannot be read or parsed.
     #[error("{}: field `{field}`: {}: {source}", manifest.display(), file.display())]
-    Volume {
-        manifest: PathBuf,
-        field: String,
-        file: PathBuf,
-        source: VolumeError,
-    },
+    Volume { manifest: PathBuf, field: String, file: PathBuf, source: VolumeError },
 
     /// A file named by the manifest does not exist.
     #[error("{}: field `{field}`: file {} does not exist", manifest.display(), file.display())]
-    MissingFile {
-        manifest: PathBuf,
-        field: String,
-        file: PathBuf,
-    },
+    MissingFile { manifest: PathBuf, field: String, file: PathBuf },
 
     #[error(
         "{}: field `{field}`: frame {frame} is out of range: {} has {frames} frames (valid 0..={})",
         manifest.display(), image.display(), frames.saturating_sub(1)
     )]
-    FrameOutOfRange {
-        manifest: PathBuf,
-        field: String,
-        image: PathBuf,
-        frame: usize,
-        frames: usize,
-    },
+    FrameOutOfRange { manifest: PathBuf, field: String, image: PathBuf, frame: usize, frames: usize },
 
     #[error(
         "{}: `{}` ({}) and `{}` ({}) are on different grids: {} vs {}; \
          expected the same dims, spacing, origin and direction",
         manifest.display(), a.field, a.file.display(), b.field, b.file.display(), a.grid, b.grid
     )]
-    GridMismatch {
-        manifest: PathBuf,
-        a: Box<GridSide>,
-        b: Box<GridSide>,
-    },
+    GridMismatch { manifest: PathBuf, a: Box<GridSide>, b: Box<GridSide> },
 
     /// Leaflets of `leaflet_labels` with no voxel in a segmentation.
     #[error(
         "{}: field `{field}`: leaflet label(s) {missing} from `leaflet_labels` have no voxel in {}",
         manifest.display(), segmentation.display()
     )]
-    MissingLeafletLabels {
-        manifest: PathBuf,
-        field: String,
-        segmentation: PathBuf,
-        missing: String,
-    },
+    MissingLeafletLabels { manifest: PathBuf, field: String, segmentation: PathBuf, missing: String },
 
     /// Non-zero labels in a segmentation that `leaflet_labels` does not map.
     #[error(
@@ -109,10 +81,5 @@ pub enum CaseError {
          (map every non-zero label to a leaflet, or remove it from the segmentation)",
         manifest.display(), segmentation.display()
     )]
-    UnmappedLabels {
-        manifest: PathBuf,
-        field: String,
-        segmentation: PathBuf,
-        values: String,
-    },
+    UnmappedLabels { manifest: PathBuf, field: String, segmentation: PathBuf, values: String },
 }

@@ -19,16 +19,10 @@ pub(crate) fn check_leaflet_labels(labels: &BTreeMap<String, u16>) -> Result<(),
     for (name, &value) in labels {
         check_name(name).map_err(|m| (field(name), m))?;
         if value == 0 {
-            return Err((
-                field(name),
-                "label value 0 is the background; expected a value 1..=65535".into(),
-            ));
+            return Err((field(name), "label value 0 is the background; expected a value 1..=65535".into()));
         }
         if let Some(other) = owner_of_value.insert(value, name) {
-            return Err((
-                field(name),
-                format!("label value {value} is also used by leaflet `{other}`"),
-            ));
+            return Err((field(name), format!("label value {value} is also used by leaflet `{other}`")));
         }
         for cusp in name.chars() {
             if let Some(other) = owner_of_cusp.insert(cusp, name) {
@@ -80,9 +74,7 @@ mod tests {
         assert!(err(&[("LRN", 1)]).1.contains("not a leaflet name"));
         assert!(err(&[("L", 0)]).1.contains("background"));
         assert!(err(&[("L", 1), ("R", 1)]).1.contains("also used by leaflet `L`"));
-        assert!(err(&[("L", 1), ("LR", 2)])
-            .1
-            .contains("cusp L is also part of leaflet `L`"));
+        assert!(err(&[("L", 1), ("LR", 2)]).1.contains("cusp L is also part of leaflet `L`"));
         assert!(err(&[("U", 1), ("N", 2)]).1.contains("unicuspid"));
         assert!(err(&[]).1.contains("is empty"));
     }

@@ -53,18 +53,8 @@ fn write_case(manifest: &str) -> (tempfile::TempDir, PathBuf) {
     let g = grid(2.0);
     write_gray(dir.path().join("open.nii.gz"), &gray(&g, 10.0), VoxelType::I16).unwrap();
     write_gray(dir.path().join("closed.nii.gz"), &gray(&g, 20.0), VoxelType::I16).unwrap();
-    write_labels(
-        dir.path().join("seg_open.nii.gz"),
-        &segmentation(&g, &[1, 2, 3]),
-        VoxelType::U16,
-    )
-    .unwrap();
-    write_labels(
-        dir.path().join("seg_closed.nii.gz"),
-        &segmentation(&g, &[1, 2, 3]),
-        VoxelType::U8,
-    )
-    .unwrap();
+    write_labels(dir.path().join("seg_open.nii.gz"), &segmentation(&g, &[1, 2, 3]), VoxelType::U16).unwrap();
+    write_labels(dir.path().join("seg_closed.nii.gz"), &segmentation(&g, &[1, 2, 3]), VoxelType::U8).unwrap();
     let path = dir.path().join("case.yaml");
     std::fs::write(&path, manifest).unwrap();
     (dir, path)
@@ -104,10 +94,7 @@ fn valid_case_is_summarised() {
     assert!(s.warnings.is_empty(), "{:?}", s.warnings);
     let text = s.to_string();
     assert!(text.starts_with("case PHANTOM-1 (adult-trileaflet, ct)"), "{text}");
-    assert!(
-        text.contains("R = label 2: open 108 voxels, closed 108 voxels"),
-        "{text}"
-    );
+    assert!(text.contains("R = label 2: open 108 voxels, closed 108 voxels"), "{text}");
     assert!(text.contains("thickness: 1.2 mm (group default)"), "{text}");
     assert!(text.contains("16×14×12 voxels, spacing 0.600×0.600×0.800 mm"), "{text}");
     let json = serde_json::to_value(&s).unwrap();
@@ -119,12 +106,7 @@ fn valid_case_is_summarised() {
 fn segmentation_on_another_grid_is_refused() {
     let (dir, path) = write_case(MANIFEST);
     let shifted = grid(2.5);
-    write_labels(
-        dir.path().join("seg_open.nii.gz"),
-        &segmentation(&shifted, &[1, 2, 3]),
-        VoxelType::U16,
-    )
-    .unwrap();
+    write_labels(dir.path().join("seg_open.nii.gz"), &segmentation(&shifted, &[1, 2, 3]), VoxelType::U16).unwrap();
     let err = check_case(&path).unwrap_err();
     assert!(matches!(err, CaseError::GridMismatch { .. }), "{err}");
     let msg = err.to_string();
@@ -140,12 +122,7 @@ fn segmentation_on_another_grid_is_refused() {
 #[test]
 fn missing_leaflet_label_is_named() {
     let (dir, path) = write_case(MANIFEST);
-    write_labels(
-        dir.path().join("seg_open.nii.gz"),
-        &segmentation(&grid(2.0), &[1, 3]),
-        VoxelType::U16,
-    )
-    .unwrap();
+    write_labels(dir.path().join("seg_open.nii.gz"), &segmentation(&grid(2.0), &[1, 3]), VoxelType::U16).unwrap();
     let err = check_case(&path).unwrap_err();
     let seg = dir.path().join("seg_open.nii.gz");
     assert_eq!(
@@ -166,8 +143,7 @@ fn unmapped_label_is_named() {
     let err = check_case(&path).unwrap_err();
     assert!(matches!(err, CaseError::UnmappedLabels { .. }), "{err}");
     assert!(
-        err.to_string()
-            .contains("seg_open.nii.gz contains label value(s) 2 that `leaflet_labels` does not map"),
+        err.to_string().contains("seg_open.nii.gz contains label value(s) 2 that `leaflet_labels` does not map"),
         "{err}"
     );
 }
@@ -192,10 +168,7 @@ fn cine_frames_are_checked() {
     );
     std::fs::write(&path, manifest.replace("closed_frame: 5", "closed_frame: 2")).unwrap();
     let s = check_case(&path).unwrap();
-    assert_eq!(
-        (s.files[0].frame, s.files[1].frame, s.files[1].frames),
-        (Some(0), Some(2), 3)
-    );
+    assert_eq!((s.files[0].frame, s.files[1].frame, s.files[1].frames), (Some(0), Some(2), 3));
 }
 
 #[test]
@@ -203,10 +176,7 @@ fn a_4d_file_in_the_two_file_form_is_refused() {
     let (dir, path) = write_case(MANIFEST);
     write_cine(&dir.path().join("open.nii.gz"), &gray(&grid(2.0), 5.0), 2);
     let err = check_case(&path).unwrap_err();
-    assert!(
-        err.to_string().contains("field `open_image`: ") && err.to_string().contains("is 4D (2 frames)"),
-        "{err}"
-    );
+    assert!(err.to_string().contains("field `open_image`: ") && err.to_string().contains("is 4D (2 frames)"), "{err}");
 }
 
 #[test]

@@ -45,10 +45,7 @@ fn valid_manifest_round_trips_through_a_file() {
     let (again, _) = load_manifest(&copy).unwrap();
     assert_eq!(again, m);
     // No temporary file is left behind.
-    let names: Vec<_> = std::fs::read_dir(dir.path())
-        .unwrap()
-        .map(|e| e.unwrap().file_name())
-        .collect();
+    let names: Vec<_> = std::fs::read_dir(dir.path()).unwrap().map(|e| e.unwrap().file_name()).collect();
     assert_eq!(names.len(), 2, "{names:?}");
 }
 
@@ -56,11 +53,7 @@ fn valid_manifest_round_trips_through_a_file() {
 fn relative_paths_resolve_against_the_manifest_directory() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("case.yaml");
-    std::fs::write(
-        &path,
-        VALID.replace("closed_image: closed.nii.gz", "closed_image: /data/closed.nii.gz"),
-    )
-    .unwrap();
+    std::fs::write(&path, VALID.replace("closed_image: closed.nii.gz", "closed_image: /data/closed.nii.gz")).unwrap();
     let (case, _) = Case::load(&path).unwrap();
     assert_eq!(case.open_image().path, dir.path().join("open.nii.gz"));
     assert_eq!(case.open_image().frame, None);
@@ -79,17 +72,12 @@ fn cine_form_gives_frames_of_one_file() {
     let (m, _) = parse(&text).unwrap();
     let case = Case::new("/cases/a/case.yaml", m).unwrap();
     assert_eq!(case.open_image().path, Path::new("/cases/a/cine.nii.gz"));
-    assert_eq!(
-        (case.open_image().frame, case.closed_image().frame),
-        (Some(3), Some(11))
-    );
+    assert_eq!((case.open_image().frame, case.closed_image().frame), (Some(3), Some(11)));
 }
 
 #[test]
 fn defaults_by_group() {
-    let text = VALID
-        .replace("thickness_mm: 1.2\npressure_mmhg: 75\n", "")
-        .replace("adult-trileaflet", "pediatric");
+    let text = VALID.replace("thickness_mm: 1.2\npressure_mmhg: 75\n", "").replace("adult-trileaflet", "pediatric");
     let (m, _) = parse(&text).unwrap();
     assert_eq!((m.thickness_mm, m.pressure_mmhg), (None, None));
     assert_eq!(effective_thickness_mm(&m), 1.0);
@@ -114,47 +102,30 @@ fn wrong_enum_value_names_field_and_choices() {
         "{msg}"
     );
     let msg = error(&VALID.replace("modality: tee", "modality: mri"));
-    assert!(
-        msg.contains("field `modality`: unknown variant `mri`, expected `tee` or `ct`"),
-        "{msg}"
-    );
+    assert!(msg.contains("field `modality`: unknown variant `mri`, expected `tee` or `ct`"), "{msg}");
 }
 
 #[test]
 fn wrong_type_names_the_nested_field() {
     let msg = error(&VALID.replace("{L: 1, R: 2, N: 3}", "{L: 1, R: two, N: 3}"));
-    assert!(
-        msg.starts_with("case.yaml: field `leaflet_labels.R`: invalid type"),
-        "{msg}"
-    );
+    assert!(msg.starts_with("case.yaml: field `leaflet_labels.R`: invalid type"), "{msg}");
     let msg = error(&VALID.replace("pressure_mmhg: 75", "pressure_mmhg: high"));
-    assert!(
-        msg.starts_with("case.yaml: field `pressure_mmhg`: invalid type: string \"high\""),
-        "{msg}"
-    );
+    assert!(msg.starts_with("case.yaml: field `pressure_mmhg`: invalid type: string \"high\""), "{msg}");
 }
 
 #[test]
 fn both_image_forms_are_refused() {
     let msg = error(&VALID.replace("open_segmentation:", "image: cine.nii.gz\nopen_segmentation:"));
-    assert!(
-        msg.starts_with("case.yaml: field `image`: both image forms are given"),
-        "{msg}"
-    );
+    assert!(msg.starts_with("case.yaml: field `image`: both image forms are given"), "{msg}");
     assert!(msg.contains("`open_image`, `closed_image` and `image`"), "{msg}");
 }
 
 #[test]
 fn incomplete_or_absent_image_forms_are_refused() {
     let msg = error(&VALID.replace("closed_image: closed.nii.gz\n", ""));
-    assert!(
-        msg.starts_with("case.yaml: field `closed_image`: missing; `open_image` is given"),
-        "{msg}"
-    );
-    let cine = VALID.replace(
-        "open_image: open.nii.gz\nclosed_image: closed.nii.gz\n",
-        "image: cine.nii.gz\nopen_frame: 3\n",
-    );
+    assert!(msg.starts_with("case.yaml: field `closed_image`: missing; `open_image` is given"), "{msg}");
+    let cine =
+        VALID.replace("open_image: open.nii.gz\nclosed_image: closed.nii.gz\n", "image: cine.nii.gz\nopen_frame: 3\n");
     let msg = error(&cine);
     assert!(msg.starts_with("case.yaml: field `closed_frame`: missing"), "{msg}");
     let msg = error(&VALID.replace("open_image: open.nii.gz\nclosed_image: closed.nii.gz\n", ""));
@@ -181,16 +152,11 @@ fn unknown_keys_are_warnings() {
 #[test]
 fn thickness_and_pressure_must_be_positive_and_are_checked_for_plausibility() {
     let msg = error(&VALID.replace("thickness_mm: 1.2", "thickness_mm: -1"));
-    assert_eq!(
-        msg,
-        "case.yaml: field `thickness_mm`: is -1, expected a positive number of mm"
-    );
+    assert_eq!(msg, "case.yaml: field `thickness_mm`: is -1, expected a positive number of mm");
     let msg = error(&VALID.replace("pressure_mmhg: 75", "pressure_mmhg: 0"));
     assert!(msg.starts_with("case.yaml: field `pressure_mmhg`: is 0"), "{msg}");
     let (_, w) = parse(
-        &VALID
-            .replace("thickness_mm: 1.2", "thickness_mm: 4.5")
-            .replace("pressure_mmhg: 75", "pressure_mmhg: 5"),
+        &VALID.replace("thickness_mm: 1.2", "thickness_mm: 4.5").replace("pressure_mmhg: 75", "pressure_mmhg: 5"),
     )
     .unwrap();
     let w: Vec<String> = w.iter().map(|w| w.to_string()).collect();
@@ -206,21 +172,14 @@ fn thickness_and_pressure_must_be_positive_and_are_checked_for_plausibility() {
 #[test]
 fn leaflet_names_are_checked() {
     let msg = error(&VALID.replace("{L: 1, R: 2, N: 3}", "{L: 1, X: 2}"));
-    assert!(
-        msg.starts_with("case.yaml: field `leaflet_labels.X`: `X` is not a leaflet name"),
-        "{msg}"
-    );
+    assert!(msg.starts_with("case.yaml: field `leaflet_labels.X`: `X` is not a leaflet name"), "{msg}");
     assert!(parse(&VALID.replace("{L: 1, R: 2, N: 3}", "{LR: 1, N: 3}")).is_ok());
     assert!(parse(&VALID.replace("{L: 1, R: 2, N: 3}", "{U: 1}")).is_ok());
 }
 
 #[test]
 fn not_a_mapping_and_bad_yaml_are_errors() {
-    assert!(
-        error("").starts_with("case.yaml: expected a mapping of keys"),
-        "{}",
-        error("")
-    );
+    assert!(error("").starts_with("case.yaml: expected a mapping of keys"), "{}", error(""));
     assert!(error("- a\n- b\n").contains("found a list"));
     let msg = error("case_id: [unclosed\n");
     assert!(msg.starts_with("case.yaml: not valid YAML"), "{msg}");

@@ -94,11 +94,7 @@ fn nearest_on_segment(p: &Point3<f64>, a: &Point3<f64>, b: &Point3<f64>) -> Poin
 
 /// Fallback for a degenerate triangle: the best of its three edges.
 fn nearest_on_edges(p: &Point3<f64>, a: &Point3<f64>, b: &Point3<f64>, c: &Point3<f64>) -> Point3<f64> {
-    let candidates = [
-        nearest_on_segment(p, a, b),
-        nearest_on_segment(p, b, c),
-        nearest_on_segment(p, c, a),
-    ];
+    let candidates = [nearest_on_segment(p, a, b), nearest_on_segment(p, b, c), nearest_on_segment(p, c, a)];
     let mut best = candidates[0];
     for q in &candidates[1..] {
         if (p - q).norm_squared() < (p - best).norm_squared() {
@@ -114,11 +110,7 @@ mod tests {
     use rand::{Rng, SeedableRng};
 
     fn random_point(rng: &mut rand_chacha::ChaCha8Rng, scale: f64) -> Point3<f64> {
-        Point3::new(
-            rng.gen_range(-scale..scale),
-            rng.gen_range(-scale..scale),
-            rng.gen_range(-scale..scale),
-        )
+        Point3::new(rng.gen_range(-scale..scale), rng.gen_range(-scale..scale), rng.gen_range(-scale..scale))
     }
 
     /// Dense barycentric sampling of the triangle: the true distance is ≤ every sample's,
@@ -128,11 +120,7 @@ mod tests {
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
         let n = 200;
         for _ in 0..300 {
-            let (a, b, c) = (
-                random_point(&mut rng, 1.0),
-                random_point(&mut rng, 1.0),
-                random_point(&mut rng, 1.0),
-            );
+            let (a, b, c) = (random_point(&mut rng, 1.0), random_point(&mut rng, 1.0), random_point(&mut rng, 1.0));
             let p = random_point(&mut rng, 2.0);
             let q = closest_point_on_triangle(&p, &a, &b, &c);
             let d = (p - q).norm();
@@ -144,15 +132,10 @@ mod tests {
                     best = best.min((p - s).norm());
                 }
             }
-            let step = [(b - a).norm(), (c - a).norm(), (c - b).norm()]
-                .iter()
-                .fold(0.0f64, |m, &x| m.max(x))
-                / n as f64;
+            let step =
+                [(b - a).norm(), (c - a).norm(), (c - b).norm()].iter().fold(0.0f64, |m, &x| m.max(x)) / n as f64;
             assert!(d <= best + 1e-12, "closest {d} above a sample {best}");
-            assert!(
-                best - d <= step,
-                "closest {d} too far below best sample {best} (step {step})"
-            );
+            assert!(best - d <= step, "closest {d} too far below best sample {best} (step {step})");
             // q lies on the triangle: barycentric coordinates in [0, 1].
             let n_tri = (b - a).cross(&(c - a));
             assert!((q - a).dot(&n_tri).abs() <= 1e-9 * n_tri.norm().max(1.0));
@@ -180,11 +163,7 @@ mod tests {
     fn barycentric_weights_rebuild_the_point() {
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(9);
         for _ in 0..100 {
-            let (a, b, c) = (
-                random_point(&mut rng, 1.0),
-                random_point(&mut rng, 1.0),
-                random_point(&mut rng, 1.0),
-            );
+            let (a, b, c) = (random_point(&mut rng, 1.0), random_point(&mut rng, 1.0), random_point(&mut rng, 1.0));
             let q = closest_point_on_triangle(&random_point(&mut rng, 2.0), &a, &b, &c);
             let w = barycentric(&q, &a, &b, &c);
             let back = Point3::from(a.coords * w[0] + b.coords * w[1] + c.coords * w[2]);

@@ -161,11 +161,7 @@ impl TriMesh {
             }
         }
         // Report the smallest offending edge so the error is the same every run.
-        let worst = uses
-            .iter()
-            .filter(|(_, u)| u.len() > 2)
-            .map(|(e, u)| (*e, u.len()))
-            .min();
+        let worst = uses.iter().filter(|(_, u)| u.len() > 2).map(|(e, u)| (*e, u.len())).min();
         if let Some((edge, triangles)) = worst {
             return Err(MeshError::NonManifoldEdge { edge, triangles });
         }
@@ -201,10 +197,7 @@ impl TriMesh {
             outgoing.insert(a, b);
         }
         if let Some((&vertex, n)) = neighbours.iter().find(|(_, n)| n.len() != 2) {
-            return Err(MeshError::NonManifoldVertex {
-                vertex,
-                boundary_edges: n.len(),
-            });
+            return Err(MeshError::NonManifoldVertex { vertex, boundary_edges: n.len() });
         }
         let mut visited: HashMap<u32, bool> = HashMap::new();
         let mut loops = Vec::new();
@@ -231,20 +224,15 @@ impl TriMesh {
 
     /// Quality of every triangle, in triangle order.
     pub fn triangle_quality(&self) -> Vec<TriangleQuality> {
-        (0..self.triangles.len())
-            .map(|t| quality_of(&self.corners(t)))
-            .collect()
+        (0..self.triangles.len()).map(|t| quality_of(&self.corners(t))).collect()
     }
 
     /// Undirected edges along which the two triangles disagree in orientation (both
     /// traverse the edge in the same direction), sorted. Empty for a consistent mesh.
     pub fn inconsistent_edges(&self) -> Result<Vec<[u32; 2]>, MeshError> {
         let uses = self.edge_uses()?;
-        let mut bad: Vec<[u32; 2]> = uses
-            .iter()
-            .filter(|(_, u)| u.len() == 2 && u[0].1 == u[1].1)
-            .map(|(e, _)| *e)
-            .collect();
+        let mut bad: Vec<[u32; 2]> =
+            uses.iter().filter(|(_, u)| u.len() == 2 && u[0].1 == u[1].1).map(|(e, _)| *e).collect();
         bad.sort_unstable();
         Ok(bad)
     }
@@ -272,11 +260,7 @@ impl TriMesh {
     /// Axis-aligned bounding box (min, max) of the vertices; None for no vertices.
     pub fn bounding_box(&self) -> Option<(Point3<f64>, Point3<f64>)> {
         let first = *self.vertices.first()?;
-        Some(
-            self.vertices
-                .iter()
-                .fold((first, first), |(lo, hi), p| (lo.inf(p), hi.sup(p))),
-        )
+        Some(self.vertices.iter().fold((first, first), |(lo, hi), p| (lo.inf(p), hi.sup(p))))
     }
 
     /// Total boundary length by vertex tags; see [`BoundaryLengths`].
@@ -343,25 +327,16 @@ fn quality_of(c: &[Point3<f64>; 3]) -> TriangleQuality {
     let e = (c[0] - c[1]).norm();
     let area2 = cross_normal(c).norm();
     if area2 <= 0.0 || a * b * e <= 0.0 {
-        return TriangleQuality {
-            min_angle_deg: 0.0,
-            radius_ratio: 0.0,
-        };
+        return TriangleQuality { min_angle_deg: 0.0, radius_ratio: 0.0 };
     }
     let angle_at = |u: Vector3<f64>, v: Vector3<f64>| u.cross(&v).norm().atan2(u.dot(&v));
-    let angles = [
-        angle_at(c[1] - c[0], c[2] - c[0]),
-        angle_at(c[2] - c[1], c[0] - c[1]),
-        angle_at(c[0] - c[2], c[1] - c[2]),
-    ];
+    let angles =
+        [angle_at(c[1] - c[0], c[2] - c[0]), angle_at(c[2] - c[1], c[0] - c[1]), angle_at(c[0] - c[2], c[1] - c[2])];
     let min_angle = angles.iter().copied().fold(f64::INFINITY, f64::min);
     let area = 0.5 * area2;
     let r_in = 2.0 * area / (a + b + e);
     let r_circ = a * b * e / (4.0 * area);
-    TriangleQuality {
-        min_angle_deg: min_angle.to_degrees(),
-        radius_ratio: 2.0 * r_in / r_circ,
-    }
+    TriangleQuality { min_angle_deg: min_angle.to_degrees(), radius_ratio: 2.0 * r_in / r_circ }
 }
 
 #[cfg(test)]

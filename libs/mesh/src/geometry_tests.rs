@@ -9,12 +9,8 @@ fn p(x: f64, y: f64, z: f64) -> Point3<f64> {
 
 /// Unit square in z = 0, two counter-clockwise triangles seen from +z.
 fn square() -> TriMesh {
-    TriMesh::new(
-        vec![p(0., 0., 0.), p(1., 0., 0.), p(1., 1., 0.), p(0., 1., 0.)],
-        vec![[0, 1, 2], [0, 2, 3]],
-        1,
-    )
-    .unwrap()
+    TriMesh::new(vec![p(0., 0., 0.), p(1., 0., 0.), p(1., 1., 0.), p(0., 1., 0.)], vec![[0, 1, 2], [0, 2, 3]], 1)
+        .unwrap()
 }
 
 /// An open cylinder of radius r, height h, n segments: two boundary circles.
@@ -58,12 +54,9 @@ fn normals_areas_and_per_leaflet_totals() {
 fn vertex_normals_are_area_weighted() {
     // Two unit right triangles sharing edge (0,0,0)-(0,1,0): one in z=0 (normal +z),
     // one in x=0 (normal +x). Shared vertices get (x+z)/√2.
-    let m = TriMesh::new(
-        vec![p(0., 0., 0.), p(0., 1., 0.), p(1., 0., 0.), p(0., 0., 1.)],
-        vec![[0, 2, 1], [0, 1, 3]],
-        1,
-    )
-    .unwrap();
+    let m =
+        TriMesh::new(vec![p(0., 0., 0.), p(0., 1., 0.), p(1., 0., 0.), p(0., 0., 1.)], vec![[0, 2, 1], [0, 1, 3]], 1)
+            .unwrap();
     let tn = m.triangle_normals();
     assert_relative_eq!(tn[0], Vector3::z(), epsilon = 1e-15);
     assert_relative_eq!(tn[1], Vector3::x(), epsilon = 1e-15);
@@ -108,13 +101,7 @@ fn tube_has_two_loops_of_the_polygon_perimeter() {
 #[test]
 fn non_manifold_edge_and_vertex_are_errors() {
     let fin = TriMesh::new(
-        vec![
-            p(0., 0., 0.),
-            p(1., 0., 0.),
-            p(0., 1., 0.),
-            p(0., -1., 0.),
-            p(0., 0., 1.),
-        ],
+        vec![p(0., 0., 0.), p(1., 0., 0.), p(0., 1., 0.), p(0., -1., 0.), p(0., 0., 1.)],
         vec![[0, 1, 2], [1, 0, 3], [0, 1, 4]],
         1,
     )
@@ -126,13 +113,7 @@ fn non_manifold_edge_and_vertex_are_errors() {
     assert!(fin.stats().is_err());
     // Two triangles touching at vertex 0 only (a bow tie).
     let bowtie = TriMesh::new(
-        vec![
-            p(0., 0., 0.),
-            p(1., 0., 0.),
-            p(1., 1., 0.),
-            p(-1., 0., 0.),
-            p(-1., -1., 0.),
-        ],
+        vec![p(0., 0., 0.), p(1., 0., 0.), p(1., 1., 0.), p(-1., 0., 0.), p(-1., -1., 0.)],
         vec![[0, 1, 2], [0, 3, 4]],
         1,
     )
@@ -179,12 +160,7 @@ fn orientation_check_and_flips() {
 #[test]
 fn stats_summarise_edges_angles_and_tagged_boundary() {
     let mut m = square();
-    m.boundary = vec![
-        BoundaryTag::Attached,
-        BoundaryTag::Attached,
-        BoundaryTag::FreeEdge,
-        BoundaryTag::FreeEdge,
-    ];
+    m.boundary = vec![BoundaryTag::Attached, BoundaryTag::Attached, BoundaryTag::FreeEdge, BoundaryTag::FreeEdge];
     let s = m.stats().unwrap();
     assert_eq!((s.vertices, s.triangles), (4, 2));
     assert_eq!(s.edge_length_min, 1.0);

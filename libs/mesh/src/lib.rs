@@ -32,10 +32,7 @@ pub enum MeshError {
     #[error("{path}: {message}")]
     File { path: std::path::PathBuf, message: String },
     #[error("{path}: {source}")]
-    Io {
-        path: std::path::PathBuf,
-        source: std::io::Error,
-    },
+    Io { path: std::path::PathBuf, source: std::io::Error },
     #[error(transparent)]
     Volume(#[from] vt_volume::VolumeError),
 }

@@ -35,15 +35,11 @@ impl TriangleLocator {
     pub fn new(mesh: &TriMesh, reach_mm: f64) -> Result<Self, MeshError> {
         mesh.validate()?;
         if !reach_mm.is_finite() || reach_mm < 0.0 {
-            return Err(MeshError::Invalid(format!(
-                "locator reach is {reach_mm} mm, expected a finite value ≥ 0"
-            )));
+            return Err(MeshError::Invalid(format!("locator reach is {reach_mm} mm, expected a finite value ≥ 0")));
         }
         let corners: Vec<[Point3<f64>; 3]> = (0..mesh.triangles.len()).map(|t| mesh.corners(t)).collect();
-        let boxes: Vec<(Point3<f64>, Point3<f64>)> = corners
-            .iter()
-            .map(|c| (c[0].inf(&c[1]).inf(&c[2]), c[0].sup(&c[1]).sup(&c[2])))
-            .collect();
+        let boxes: Vec<(Point3<f64>, Point3<f64>)> =
+            corners.iter().map(|c| (c[0].inf(&c[1]).inf(&c[2]), c[0].sup(&c[1]).sup(&c[2]))).collect();
         let pad = Vector3::repeat(reach_mm);
         let (lo, hi) = match boxes.first() {
             Some(&first) => boxes.iter().fold(first, |(lo, hi), b| (lo.inf(&b.0), hi.sup(&b.1))),
@@ -51,9 +47,7 @@ impl TriangleLocator {
         };
         let (origin, extent) = (lo - pad, (hi + pad) - (lo - pad));
         if !extent.iter().all(|e| e.is_finite()) {
-            return Err(MeshError::Invalid(format!(
-                "mesh extent {extent:?} mm is too large for a locator"
-            )));
+            return Err(MeshError::Invalid(format!("mesh extent {extent:?} mm is too large for a locator")));
         }
         let mean_size = if boxes.is_empty() {
             1.0
@@ -88,11 +82,8 @@ impl TriangleLocator {
     fn fill_cells(&mut self) {
         let ncells = self.dims[0] * self.dims[1] * self.dims[2];
         let pad = Vector3::repeat(self.reach);
-        let ranges: Vec<[[usize; 2]; 3]> = self
-            .boxes
-            .iter()
-            .map(|b| self.cell_range(&(b.0 - pad), &(b.1 + pad)))
-            .collect();
+        let ranges: Vec<[[usize; 2]; 3]> =
+            self.boxes.iter().map(|b| self.cell_range(&(b.0 - pad), &(b.1 + pad))).collect();
         let mut counts = vec![0u32; ncells + 1];
         for r in &ranges {
             self.for_cells(r, |c| counts[c + 1] += 1);
@@ -169,10 +160,7 @@ impl TriangleLocator {
     /// Unit normal of triangle `t` (right-hand order; zero if degenerate).
     pub fn normal(&self, t: usize) -> Vector3<f64> {
         let [a, b, c] = &self.corners[t];
-        (b - a)
-            .cross(&(c - a))
-            .try_normalize(0.0)
-            .unwrap_or_else(Vector3::zeros)
+        (b - a).cross(&(c - a)).try_normalize(0.0).unwrap_or_else(Vector3::zeros)
     }
 
     /// Barycentric weights of point `q` (e.g. the closest point from [`Self::nearest`])

@@ -58,9 +58,8 @@ pub fn rasterise_shell_labels(mesh: &TriMesh, thickness_mm: f64, grid: &Geometry
     check_thickness(thickness_mm)?;
     let half = thickness_mm / 2.0;
     let locator = TriangleLocator::new(mesh, half)?;
-    let data = rasterise_with(mesh, grid, half, |p| {
-        locator.nearest(p, half).map_or(0u16, |(t, _, _)| locator.leaflet(t))
-    });
+    let data =
+        rasterise_with(mesh, grid, half, |p| locator.nearest(p, half).map_or(0u16, |(t, _, _)| locator.leaflet(t)));
     Ok(Volume::from_vec(grid.clone(), data)?)
 }
 
@@ -68,9 +67,7 @@ fn check_thickness(t: f64) -> Result<(), MeshError> {
     if t.is_finite() && t > 0.0 {
         Ok(())
     } else {
-        Err(MeshError::Invalid(format!(
-            "shell thickness is {t} mm, expected a finite positive value"
-        )))
+        Err(MeshError::Invalid(format!("shell thickness is {t} mm, expected a finite positive value")))
     }
 }
 
@@ -100,12 +97,7 @@ struct VoxelSampler {
 
 impl VoxelSampler {
     fn new(grid: &Geometry) -> Self {
-        VoxelSampler {
-            origin: grid.origin,
-            linear: grid.linear(),
-            axes: grid.direction,
-            spacing: grid.spacing,
-        }
+        VoxelSampler { origin: grid.origin, linear: grid.linear(), axes: grid.direction, spacing: grid.spacing }
     }
 
     #[inline]
@@ -115,9 +107,7 @@ impl VoxelSampler {
 
     /// Width of a voxel along unit direction `u`.
     fn width_along(&self, u: &Vector3<f64>) -> f64 {
-        (0..3)
-            .map(|a| u.dot(&self.axes.column(a)).abs() * self.spacing[a])
-            .sum()
+        (0..3).map(|a| u.dot(&self.axes.column(a)).abs() * self.spacing[a]).sum()
     }
 }
 

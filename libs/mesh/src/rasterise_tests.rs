@@ -101,28 +101,15 @@ fn partial_volume_slab_sums_to_area_times_thickness() {
 fn finite_plate_has_the_steiner_volume() {
     let grid = Geometry::new([48, 48, 20], [0.3, 0.3, 0.3], [-7.0, -7.0, -3.0]).unwrap();
     let side = 8.0;
-    let mesh = patch(
-        Point3::new(0.1, -0.05, 0.02),
-        Vector3::x(),
-        Vector3::y(),
-        side / 2.0,
-        6,
-        1,
-    );
+    let mesh = patch(Point3::new(0.1, -0.05, 0.02), Vector3::x(), Vector3::y(), side / 2.0, 6, 1);
     let t = 1.2;
     let r = t / 2.0;
     let pi = std::f64::consts::PI;
     let steiner = side * side * t + 4.0 * side * pi * r * r / 2.0 + 4.0 / 3.0 * pi * r * r * r;
     let pv = sum(&rasterise_shell(&mesh, t, &grid, ShellFill::PartialVolume).unwrap()) * grid.voxel_volume();
     let bin = sum(&rasterise_shell(&mesh, t, &grid, ShellFill::Binary).unwrap()) * grid.voxel_volume();
-    assert!(
-        (pv - steiner).abs() / steiner < 0.02,
-        "partial {pv} vs Steiner {steiner}"
-    );
-    assert!(
-        (bin - steiner).abs() / steiner < 0.06,
-        "binary {bin} vs Steiner {steiner}"
-    );
+    assert!((pv - steiner).abs() / steiner < 0.02, "partial {pv} vs Steiner {steiner}");
+    assert!((bin - steiner).abs() / steiner < 0.06, "binary {bin} vs Steiner {steiner}");
 }
 
 #[test]
@@ -156,12 +143,7 @@ fn labels_follow_the_nearest_leaflet_and_ties_go_to_the_lowest_triangle() {
     let first = patch(Point3::new(0.0, 0.0, 0.1), u, v, 20.0, 2, 5);
     let mut both = first.clone();
     both.vertices.extend(first.vertices.iter().copied());
-    both.triangles.extend(
-        first
-            .triangles
-            .iter()
-            .map(|t| t.map(|i| i + first.vertices.len() as u32)),
-    );
+    both.triangles.extend(first.triangles.iter().map(|t| t.map(|i| i + first.vertices.len() as u32)));
     both.leaflet.extend(std::iter::repeat_n(7, first.triangles.len()));
     both.boundary.extend(first.boundary.iter().copied());
     let labels = rasterise_shell_labels(&both, 1.0, &grid).unwrap();
@@ -181,11 +163,7 @@ fn same_bits_with_one_or_many_threads() {
             .install(|| rasterise_shell(&mesh, 1.1, &grid, ShellFill::PartialVolume).unwrap())
     };
     let (one, many) = (run(1), run(4));
-    assert!(one
-        .data()
-        .iter()
-        .zip(many.data())
-        .all(|(a, b)| a.to_bits() == b.to_bits()));
+    assert!(one.data().iter().zip(many.data()).all(|(a, b)| a.to_bits() == b.to_bits()));
 }
 
 #[test]
@@ -204,19 +182,9 @@ fn random_mesh(rng: &mut rand_chacha::ChaCha8Rng, n: usize) -> TriMesh {
     let mut verts = Vec::new();
     let mut tris = Vec::new();
     for t in 0..n {
-        let c = Point3::new(
-            rng.gen_range(0.0..10.0),
-            rng.gen_range(0.0..10.0),
-            rng.gen_range(0.0..4.0),
-        );
+        let c = Point3::new(rng.gen_range(0.0..10.0), rng.gen_range(0.0..10.0), rng.gen_range(0.0..4.0));
         for _ in 0..3 {
-            verts.push(
-                c + Vector3::new(
-                    rng.gen_range(-1.0..1.0),
-                    rng.gen_range(-1.0..1.0),
-                    rng.gen_range(-1.0..1.0),
-                ),
-            );
+            verts.push(c + Vector3::new(rng.gen_range(-1.0..1.0), rng.gen_range(-1.0..1.0), rng.gen_range(-1.0..1.0)));
         }
         let b = 3 * t as u32;
         tris.push([b, b + 1, b + 2]);
@@ -231,11 +199,7 @@ fn locator_nearest_agrees_with_brute_force() {
     for reach in [0.0, 0.4, 2.0] {
         let loc = TriangleLocator::new(&mesh, reach).unwrap();
         for _ in 0..400 {
-            let p = Point3::new(
-                rng.gen_range(-3.0..13.0),
-                rng.gen_range(-3.0..13.0),
-                rng.gen_range(-3.0..7.0),
-            );
+            let p = Point3::new(rng.gen_range(-3.0..13.0), rng.gen_range(-3.0..13.0), rng.gen_range(-3.0..7.0));
             let brute = (0..mesh.triangles.len())
                 .map(|t| {
                     let [a, b, c] = mesh.corners(t);

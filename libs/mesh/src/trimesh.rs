@@ -43,11 +43,7 @@ pub struct DataArray {
 
 impl DataArray {
     pub fn new(name: impl Into<String>, components: usize, values: Vec<f64>) -> Self {
-        DataArray {
-            name: name.into(),
-            components,
-            values,
-        }
+        DataArray { name: name.into(), components, values }
     }
 
     /// Number of items (vertices or triangles) the array covers.
@@ -99,15 +95,8 @@ impl TriMesh {
 
     pub fn validate(&self) -> Result<(), MeshError> {
         let nv = self.vertices.len();
-        if let Some((i, p)) = self
-            .vertices
-            .iter()
-            .enumerate()
-            .find(|(_, p)| !p.coords.iter().all(|c| c.is_finite()))
-        {
-            return Err(MeshError::Invalid(format!(
-                "vertex {i} has a non-finite coordinate {p:?}"
-            )));
+        if let Some((i, p)) = self.vertices.iter().enumerate().find(|(_, p)| !p.coords.iter().all(|c| c.is_finite())) {
+            return Err(MeshError::Invalid(format!("vertex {i} has a non-finite coordinate {p:?}")));
         }
         for (t, tri) in self.triangles.iter().enumerate() {
             if let Some(&bad) = tri.iter().find(|&&v| v as usize >= nv) {
@@ -127,15 +116,9 @@ impl TriMesh {
             )));
         }
         if self.boundary.len() != nv {
-            return Err(MeshError::Invalid(format!(
-                "{} boundary tags for {nv} vertices",
-                self.boundary.len()
-            )));
+            return Err(MeshError::Invalid(format!("{} boundary tags for {nv} vertices", self.boundary.len())));
         }
-        for (arrays, n, kind) in [
-            (&self.point_data, nv, "point"),
-            (&self.cell_data, self.triangles.len(), "cell"),
-        ] {
+        for (arrays, n, kind) in [(&self.point_data, nv, "point"), (&self.cell_data, self.triangles.len(), "cell")] {
             for a in arrays {
                 if a.components == 0 || a.values.len() != n * a.components {
                     return Err(MeshError::Invalid(format!(
@@ -172,11 +155,7 @@ impl TriMesh {
     #[inline]
     pub fn corners(&self, t: usize) -> [Point3<f64>; 3] {
         let [a, b, c] = self.triangles[t];
-        [
-            self.vertices[a as usize],
-            self.vertices[b as usize],
-            self.vertices[c as usize],
-        ]
+        [self.vertices[a as usize], self.vertices[b as usize], self.vertices[c as usize]]
     }
 
     /// Distinct leaflet ids, sorted.

@@ -123,10 +123,7 @@ fn agreement_described(
     check_same_grid(a.geometry(), b.geometry())?;
     let (mask_a, mask_b) = (labels.mask(a), labels.mask(b));
     match agreement_of_masks(&mask_a, &mask_b) {
-        Err(MetricsError::EmptyMask(side)) => Err(MetricsError::EmptyLabel {
-            labels: description,
-            side,
-        }),
+        Err(MetricsError::EmptyMask(side)) => Err(MetricsError::EmptyLabel { labels: description, side }),
         other => other,
     }
 }
@@ -142,11 +139,7 @@ pub fn agreement_report(
     let values: Vec<u16> = label_names.values().copied().collect();
     let all_description = format!(
         "the union of labels {}",
-        label_names
-            .iter()
-            .map(|(n, v)| format!("{v} ({n})"))
-            .collect::<Vec<_>>()
-            .join(", ")
+        label_names.iter().map(|(n, v)| format!("{v} ({n})")).collect::<Vec<_>>().join(", ")
     );
     let all = agreement_described(a, b, &LabelSelection::Labels(values), all_description)?;
     let mut per_label = BTreeMap::new();

@@ -140,10 +140,7 @@ pub(crate) fn check_same_grid(a: &Geometry, b: &Geometry) -> Result<(), MetricsE
     if a.same_grid(b, GRID_TOLERANCE_MM) {
         Ok(())
     } else {
-        Err(MetricsError::GridMismatch {
-            a: describe_grid(a),
-            b: describe_grid(b),
-        })
+        Err(MetricsError::GridMismatch { a: describe_grid(a), b: describe_grid(b) })
     }
 }
 
@@ -171,10 +168,7 @@ fn union_bounding_box(a: &BinaryVolume, b: &BinaryVolume) -> Option<BoundingBox>
                     continue;
                 }
                 let (i, j) = (idx % nx, idx / nx);
-                let bb = bounds.get_or_insert(BoundingBox {
-                    min: [i, j, k],
-                    max: [i, j, k],
-                });
+                let bb = bounds.get_or_insert(BoundingBox { min: [i, j, k], max: [i, j, k] });
                 bb.min = [bb.min[0].min(i), bb.min[1].min(j), k];
                 bb.max = [bb.max[0].max(i), bb.max[1].max(j), k];
             }
@@ -270,15 +264,9 @@ fn sorted_surfels(codes: &[u8], distance_to_other: &Volume<f64>, table: &[f64; 2
         .par_iter()
         .zip(distances.par_iter())
         .filter(|(&c, _)| c != 0 && c != 255)
-        .map(|(&c, &d)| Surfel {
-            distance_mm: d,
-            area_mm2: table[c as usize],
-        })
+        .map(|(&c, &d)| Surfel { distance_mm: d, area_mm2: table[c as usize] })
         .collect();
-    surfels.par_sort_unstable_by(|x, y| {
-        x.distance_mm
-            .total_cmp(&y.distance_mm)
-            .then(x.area_mm2.total_cmp(&y.area_mm2))
-    });
+    surfels
+        .par_sort_unstable_by(|x, y| x.distance_mm.total_cmp(&y.distance_mm).then(x.area_mm2.total_cmp(&y.area_mm2)));
     surfels
 }

@@ -132,11 +132,7 @@ fn chain(segments: &[(usize, usize)]) -> Vec<Vec<usize>> {
                 (0..segments.len()).find(|&s| !used[s] && (segments[s].0 == current || segments[s].1 == current));
             let Some(s) = next else { break };
             used[s] = true;
-            current = if segments[s].0 == current {
-                segments[s].1
-            } else {
-                segments[s].0
-            };
+            current = if segments[s].0 == current { segments[s].1 } else { segments[s].0 };
         }
         loops.push(loop_edges);
     }
@@ -147,11 +143,7 @@ fn chain(segments: &[(usize, usize)]) -> Vec<Vec<usize>> {
 fn triangle_normal(p: [f64; 3], q: [f64; 3], r: [f64; 3]) -> [f64; 3] {
     let u = [q[0] - p[0], q[1] - p[1], q[2] - p[2]];
     let v = [r[0] - p[0], r[1] - p[1], r[2] - p[2]];
-    [
-        0.5 * (u[1] * v[2] - u[2] * v[1]),
-        0.5 * (u[2] * v[0] - u[0] * v[2]),
-        0.5 * (u[0] * v[1] - u[1] * v[0]),
-    ]
+    [0.5 * (u[1] * v[2] - u[2] * v[1]), 0.5 * (u[2] * v[0] - u[0] * v[2]), 0.5 * (u[0] * v[1] - u[1] * v[0])]
 }
 
 fn norm(n: [f64; 3]) -> f64 {
@@ -160,9 +152,7 @@ fn norm(n: [f64; 3]) -> f64 {
 
 fn fan(polygon: &[[f64; 3]], apex: usize) -> Vec<[f64; 3]> {
     let n = polygon.len();
-    (1..n - 1)
-        .map(|k| triangle_normal(polygon[apex], polygon[(apex + k) % n], polygon[(apex + k + 1) % n]))
-        .collect()
+    (1..n - 1).map(|k| triangle_normal(polygon[apex], polygon[(apex + k) % n], polygon[(apex + k + 1) % n])).collect()
 }
 
 /// Triangle area vectors of one polygon, triangulated by the rule in the module doc.
@@ -197,14 +187,7 @@ fn triangulate(polygon: &[[f64; 3]]) -> Vec<[f64; 3]> {
 fn surfel_normals() -> Vec<Vec<[f64; 3]>> {
     let edges = cell_edges();
     let faces = cell_faces();
-    (0..=255u8)
-        .map(|code| {
-            polygons(code, &edges, &faces)
-                .iter()
-                .flat_map(|p| triangulate(p))
-                .collect()
-        })
-        .collect()
+    (0..=255u8).map(|code| polygons(code, &edges, &faces).iter().flat_map(|p| triangulate(p)).collect()).collect()
 }
 
 /// Surfel area in mm² for each of the 256 neighbourhood codes, for voxel `spacing`
@@ -215,10 +198,7 @@ pub fn surfel_area_table(spacing: [f64; 3]) -> [f64; 256] {
     let [si, sj, sk] = spacing;
     let mut table = [0.0; 256];
     for (code, normals) in surfel_normals().into_iter().enumerate() {
-        table[code] = normals
-            .iter()
-            .map(|n| norm([n[0] * sj * sk, n[1] * si * sk, n[2] * si * sj]))
-            .sum();
+        table[code] = normals.iter().map(|n| norm([n[0] * sj * sk, n[1] * si * sk, n[2] * si * sj])).sum();
     }
     table
 }

@@ -61,11 +61,7 @@ fn concentric_spheres_are_two_mm_apart() {
     assert_relative_eq!(a.hd_mm, 2.1213203435596424, epsilon = 1e-12);
     assert_eq!((a.voxels_a, a.voxels_b), (33517, 57904));
     // Within the corner-band bias of the true 2 mm: 2 − ¼·0.5·|n|₁ with |n|₁ ∈ [1, √3].
-    assert!(
-        a.msd_mm > 2.0 - 0.25 * 0.5 * 3f64.sqrt() - 0.05 && a.msd_mm < 2.0,
-        "msd {}",
-        a.msd_mm
-    );
+    assert!(a.msd_mm > 2.0 - 0.25 * 0.5 * 3f64.sqrt() - 0.05 && a.msd_mm < 2.0, "msd {}", a.msd_mm);
     assert!((a.hd95_mm - 2.0).abs() < 0.1, "hd95 {}", a.hd95_mm);
     // Dice of nested balls: 2 V_inner / (V_inner + V_outer) = 2·1000 / (1000 + 1728).
     assert!((a.dice - 2000.0 / 2728.0).abs() < 0.01, "dice {}", a.dice);
@@ -142,12 +138,7 @@ fn one_voxel_shift_along_anisotropic_z_is_half_a_millimetre() {
     // surface-distance itself: both directed means 0.1408014399601115.
     assert_relative_eq!(d.mean_a_to_b_mm(), 0.1408014399601115, epsilon = 1e-9);
     // Each whole cap (10 × 10 voxels = 16 mm² projected) lies at 0.5 mm from the other box.
-    let area_at_half: f64 = d
-        .a_to_b()
-        .iter()
-        .filter(|s| s.distance_mm == 0.5)
-        .map(|s| s.area_mm2)
-        .sum();
+    let area_at_half: f64 = d.a_to_b().iter().filter(|s| s.distance_mm == 0.5).map(|s| s.area_mm2).sum();
     assert!(area_at_half > 16.0 - 1e-9, "area at 0.5 mm: {area_at_half}");
     // Dice: 9 of 10 layers shared.
     assert_relative_eq!(dice(&a, &b).unwrap(), 0.9, epsilon = 1e-15);
@@ -161,10 +152,7 @@ fn dice_of_overlapping_boxes_is_exact() {
     let b = voxel_box(dims, [0.3, 0.5, 0.7], [5, 5, 5], [12, 12, 12]);
     assert_eq!(dice(&a, &b).unwrap(), 250.0 / 1024.0);
     let agreement = agreement_of_masks(&a, &b).unwrap();
-    assert_eq!(
-        (agreement.voxels_a, agreement.voxels_b, agreement.voxels_both),
-        (512, 512, 125)
-    );
+    assert_eq!((agreement.voxels_a, agreement.voxels_b, agreement.voxels_both), (512, 512, 125));
 }
 
 #[test]

@@ -21,9 +21,7 @@ fn three_leaflets(geometry: &Geometry, shift: usize) -> LabelVolume {
 }
 
 fn names() -> BTreeMap<String, u16> {
-    [("L".to_string(), 1u16), ("R".to_string(), 2), ("N".to_string(), 3)]
-        .into_iter()
-        .collect()
+    [("L".to_string(), 1u16), ("R".to_string(), 2), ("N".to_string(), 3)].into_iter().collect()
 }
 
 #[test]
@@ -53,26 +51,10 @@ fn missing_label_names_the_label_and_the_volume() {
     let a = three_leaflets(&g, 0);
     let b = a.map(|&v| if v == 2 { 0 } else { v });
     let err = agreement_report(&a, &b, &names()).unwrap_err();
-    assert!(
-        matches!(
-            err,
-            MetricsError::EmptyLabel {
-                side: vt_metrics::Side::B,
-                ..
-            }
-        ),
-        "{err}"
-    );
-    assert_eq!(
-        err.to_string(),
-        "label 2 (R) has no voxel in volume b; agreement needs the label in both volumes"
-    );
+    assert!(matches!(err, MetricsError::EmptyLabel { side: vt_metrics::Side::B, .. }), "{err}");
+    assert_eq!(err.to_string(), "label 2 (R) has no voxel in volume b; agreement needs the label in both volumes");
     let err = agreement(&a, &a, LabelSelection::Labels(vec![7])).unwrap_err();
-    assert!(
-        err.to_string()
-            .starts_with("label 7 has no voxel in both volumes a and b"),
-        "{err}"
-    );
+    assert!(err.to_string().starts_with("label 7 has no voxel in both volumes a and b"), "{err}");
 }
 
 #[test]
@@ -100,20 +82,10 @@ fn empty_masks_are_errors() {
     let empty = Volume::filled(g.clone(), 0u8);
     let mut one = Volume::filled(g, 0u8);
     *one.get_mut(3, 3, 3) = 1;
+    assert!(matches!(surface_distances(&one, &empty), Err(MetricsError::EmptyMask(vt_metrics::Side::B))));
+    assert!(matches!(surface_distances(&empty, &empty), Err(MetricsError::EmptyMask(vt_metrics::Side::Both))));
     assert!(matches!(
-        surface_distances(&one, &empty),
-        Err(MetricsError::EmptyMask(vt_metrics::Side::B))
-    ));
-    assert!(matches!(
-        surface_distances(&empty, &empty),
-        Err(MetricsError::EmptyMask(vt_metrics::Side::Both))
-    ));
-    assert!(matches!(
-        agreement(
-            &one.map(|&v| v as u16),
-            &one.map(|&v| v as u16),
-            LabelSelection::Labels(vec![])
-        ),
+        agreement(&one.map(|&v| v as u16), &one.map(|&v| v as u16), LabelSelection::Labels(vec![])),
         Err(MetricsError::NoLabels)
     ));
 }

@@ -52,11 +52,7 @@ fn brute_surface(m: &BinaryVolume, table: &[f64; 256]) -> Vec<([f64; 3], f64)> {
                     }
                 }
                 if code != 0 && code != 255 {
-                    let pos = [
-                        (ci as f64 - 0.5) * s.x,
-                        (cj as f64 - 0.5) * s.y,
-                        (ck as f64 - 0.5) * s.z,
-                    ];
+                    let pos = [(ci as f64 - 0.5) * s.x, (cj as f64 - 0.5) * s.y, (ck as f64 - 0.5) * s.z];
                     out.push((pos, table[code]));
                 }
             }
@@ -124,8 +120,5 @@ fn same_bits_with_one_or_many_threads() {
     let one = run_in_pool(1, &a, &b);
     let many = run_in_pool(7, &a, &b);
     assert_eq!(one, many);
-    assert_eq!(
-        one.mean_surface_distance_mm().to_bits(),
-        many.mean_surface_distance_mm().to_bits()
-    );
+    assert_eq!(one.mean_surface_distance_mm().to_bits(), many.mean_surface_distance_mm().to_bits());
 }

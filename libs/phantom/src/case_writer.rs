@@ -99,7 +99,9 @@ pub enum CaseWriteError {
     Io { path: PathBuf, source: std::io::Error },
     #[error("{path}: {message}")]
     Json { path: PathBuf, message: String },
-    #[error("the {state} segmentation has no voxel of leaflet {name} (label {label}): the grid is too coarse or misplaced")]
+    #[error(
+        "the {state} segmentation has no voxel of leaflet {name} (label {label}): the grid is too coarse or misplaced"
+    )]
     EmptyLabel { state: &'static str, name: String, label: u16 },
     #[error("preview: {0}")]
     Preview(ImagingError),
@@ -202,7 +204,12 @@ fn anatomy_between(phantom: &Phantom, toward_closed: f64) -> Result<StateAnatomy
     )?)
 }
 
-fn render(spec: &CaseSpec, phantom: &Phantom, grid: &Geometry, state: ValveState) -> Result<GrayVolume, CaseWriteError> {
+fn render(
+    spec: &CaseSpec,
+    phantom: &Phantom,
+    grid: &Geometry,
+    state: ValveState,
+) -> Result<GrayVolume, CaseWriteError> {
     let name = match state {
         ValveState::Open => "open",
         ValveState::Closed => "closed",
@@ -222,7 +229,9 @@ fn render(spec: &CaseSpec, phantom: &Phantom, grid: &Geometry, state: ValveState
             // Only the systolic frame is blurred by motion; the diastolic one is still.
             let window: &[f64] = if state == ValveState::Open { ct_open_window(spec.age) } else { &[0.0] };
             let anatomies = match state {
-                ValveState::Open => window.iter().map(|&f| anatomy_between(phantom, f)).collect::<Result<Vec<_>, _>>()?,
+                ValveState::Open => {
+                    window.iter().map(|&f| anatomy_between(phantom, f)).collect::<Result<Vec<_>, _>>()?
+                }
                 ValveState::Closed => vec![phantom.anatomy(state)?],
             };
             let refs: Vec<&dyn crate::anatomy::Anatomy> = anatomies.iter().map(|a| a as _).collect();
@@ -349,10 +358,9 @@ pub fn write_case_preview(case_dir: &Path, png: &Path) -> Result<(), CaseWriteEr
     };
     let mut rows = Vec::new();
     let closed_seg = case.read_closed_segmentation()?;
-    for (image, seg) in [
-        (case.read_open_image()?, Some(case.read_open_segmentation()?)),
-        (case.read_closed_image()?, closed_seg),
-    ] {
+    for (image, seg) in
+        [(case.read_open_image()?, Some(case.read_open_segmentation()?)), (case.read_closed_image()?, closed_seg)]
+    {
         let overlays: Vec<(&LabelVolume, [u8; 3])> = seg.iter().map(|s| (s, [255, 80, 40])).collect();
         rows.push(preview_image(&image, &overlays, window).map_err(CaseWriteError::Preview)?);
     }

@@ -32,7 +32,8 @@ fn adult_tav_matches_the_reference_dimensions() {
         within("geometric height", geometric_height(g, k), 16.0, 21.0);
         within("free edge open", free_edge_length(g, ValveState::Open, k), 23.5, 24.5);
         within("free edge closed", free_edge_length(g, ValveState::Closed, k), 26.7, 27.7);
-        let coaptation = coaptation_height(g, &ph.layout, &ph.closed_valve_mesh, k, 0.45, 1.15 * ph.thickness_mm).unwrap();
+        let coaptation =
+            coaptation_height(g, &ph.layout, &ph.closed_valve_mesh, k, 0.45, 1.15 * ph.thickness_mm).unwrap();
         within("coaptation height", coaptation, 4.0, 6.0);
     }
     // Prototype values (PHANTOM §2.3): 3.80 cm², geometric height 17.5 mm.
@@ -68,7 +69,12 @@ fn no_self_intersection_in_either_state() {
         for state in [ValveState::Open, ValveState::Closed] {
             let mesh = ph.valve_mesh(state);
             let hits = self_intersections(&mesh.vertices, &mesh.triangles, 1e-9);
-            assert!(hits.is_empty(), "{valve_type:?} {state:?}: {} intersecting pairs, first {:?}", hits.len(), hits.first());
+            assert!(
+                hits.is_empty(),
+                "{valve_type:?} {state:?}: {} intersecting pairs, first {:?}",
+                hits.len(),
+                hits.first()
+            );
         }
     }
 }
@@ -119,7 +125,8 @@ fn bicuspid_has_a_fused_longer_cusp_with_a_raphe() {
     let raphe = g.attachment_height(&g.cusps[0], 0.5);
     within("raphe height / H_c", raphe / g.params.commissure_height, 0.29, 0.31);
     for k in 0..2 {
-        let coaptation = coaptation_height(g, &ph.layout, &ph.closed_valve_mesh, k, 0.45, 1.15 * ph.thickness_mm).unwrap();
+        let coaptation =
+            coaptation_height(g, &ph.layout, &ph.closed_valve_mesh, k, 0.45, 1.15 * ph.thickness_mm).unwrap();
         within("BAV coaptation height", coaptation, 4.0, 6.0);
     }
     // Closure strain stays in the trileaflet's regime: radial ≫ circumferential.

@@ -67,7 +67,8 @@ fn share_corner(ti: &[u32; 3], tj: &[u32; 3], ci: &[Point3<f64>; 3], cj: &[Point
 /// True when an edge of one triangle passes through the interior of the other.
 pub fn triangles_intersect(a: &[Point3<f64>; 3], b: &[Point3<f64>; 3]) -> bool {
     let edges = |t: &[Point3<f64>; 3]| [(t[0], t[1]), (t[1], t[2]), (t[2], t[0])];
-    edges(a).iter().any(|(p, q)| segment_hits_triangle(p, q, b)) || edges(b).iter().any(|(p, q)| segment_hits_triangle(p, q, a))
+    edges(a).iter().any(|(p, q)| segment_hits_triangle(p, q, b))
+        || edges(b).iter().any(|(p, q)| segment_hits_triangle(p, q, a))
 }
 
 /// Möller–Trumbore restricted to the segment p → q (parallel segments never hit).

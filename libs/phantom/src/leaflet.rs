@@ -74,7 +74,12 @@ impl ValveGeometry {
     /// The valve of `params` without dilation.
     pub fn new(params: ValveParams) -> Self {
         let cusps = cusp_layout(&params);
-        ValveGeometry { params, cusps, open_dilation: RadialDilation::default(), closed_dilation: RadialDilation::default() }
+        ValveGeometry {
+            params,
+            cusps,
+            open_dilation: RadialDilation::default(),
+            closed_dilation: RadialDilation::default(),
+        }
     }
 
     pub fn dilation(&self, state: ValveState) -> RadialDilation {
@@ -271,7 +276,9 @@ impl ValveGeometry {
         const H: f64 = 1e-5;
         let region = self.region(state, k, u, v);
         let at = |uu: f64, vv: f64| self.point(state, k, uu, vv);
-        let same = |uu: f64, vv: f64| (0.0..=1.0).contains(&uu) && (0.0..=1.0).contains(&vv) && self.region(state, k, uu, vv) == region;
+        let same = |uu: f64, vv: f64| {
+            (0.0..=1.0).contains(&uu) && (0.0..=1.0).contains(&vv) && self.region(state, k, uu, vv) == region
+        };
         let diff = |du: f64, dv: f64| {
             let x0 = at(u, v);
             if same(u + du, v + dv) && same(u - du, v - dv) {

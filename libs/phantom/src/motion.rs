@@ -56,13 +56,19 @@ impl MotionSpec {
             if r[0].is_finite() && r[1].is_finite() && 0.0 <= r[0] && r[0] <= r[1] && r[1] <= hi {
                 Ok(())
             } else {
-                Err(PhantomError::Parameter { name, value: r[1], expected: "a range [lo, hi] with 0 ≤ lo ≤ hi (shift ≤ 30 mm, rotation ≤ 30°)" })
+                Err(PhantomError::Parameter {
+                    name,
+                    value: r[1],
+                    expected: "a range [lo, hi] with 0 ≤ lo ≤ hi (shift ≤ 30 mm, rotation ≤ 30°)",
+                })
             }
         };
         range("axial_shift_mm", self.axial_shift_mm, 30.0)?;
         range("rotation_deg", self.rotation_deg, 30.0)?;
         if !(self.tilt_deg.is_finite() && self.tilt_deg.abs() <= 45.0) {
-            return Err(PhantomError::Parameter { name: "tilt_deg", value: self.tilt_deg, expected: "|tilt| ≤ 45°" });
+            return Err(PhantomError::Parameter {
+                name: "tilt_deg", value: self.tilt_deg, expected: "|tilt| ≤ 45°"
+            });
         }
         if !(self.warp_amplitude_mm.is_finite() && (0.0..=3.0).contains(&self.warp_amplitude_mm)) {
             return Err(PhantomError::Parameter {
@@ -74,7 +80,11 @@ impl MotionSpec {
         if let Some(d) = self.open_dilation {
             for (name, value) in [("open_dilation.annulus", d.annulus), ("open_dilation.stj", d.stj)] {
                 if !(value.is_finite() && (-0.2..=0.3).contains(&value)) {
-                    return Err(PhantomError::Parameter { name, value, expected: "a relative enlargement in [-0.2, 0.3]" });
+                    return Err(PhantomError::Parameter {
+                        name,
+                        value,
+                        expected: "a relative enlargement in [-0.2, 0.3]",
+                    });
                 }
             }
         }
@@ -273,12 +283,20 @@ fn draw_warp(rng: &mut ChaCha8Rng, amplitude: f64, (inner, outer): (f64, f64)) -
         .map(|_| {
             let dir = |rng: &mut ChaCha8Rng| {
                 let v = Vector3::new(rng.gen_range(-1.0..1.0), rng.gen_range(-1.0..1.0), rng.gen_range(-1.0..1.0));
-                if v.norm() > 1e-3 { v.normalize() } else { Vector3::x() }
+                if v.norm() > 1e-3 {
+                    v.normalize()
+                } else {
+                    Vector3::x()
+                }
             };
             let a = dir(rng) * (amplitude / 3.0);
             let wavelength: f64 = rng.gen_range(40.0..70.0);
             let k = dir(rng) * (std::f64::consts::TAU / wavelength);
-            WarpMode { amplitude: [a.x, a.y, a.z], wavevector: [k.x, k.y, k.z], phase: rng.gen_range(0.0..std::f64::consts::TAU) }
+            WarpMode {
+                amplitude: [a.x, a.y, a.z],
+                wavevector: [k.x, k.y, k.z],
+                phase: rng.gen_range(0.0..std::f64::consts::TAU),
+            }
         })
         .collect();
     Warp { modes, inner_radius: inner, outer_radius: outer }

@@ -210,8 +210,18 @@ impl ValveParams {
         for (name, value) in non_negative {
             check(name, value, value >= 0.0, "a finite value ≥ 0")?;
         }
-        check("commissure_radius", self.commissure_radius, self.commissure_radius <= self.annulus_radius, "≤ annulus_radius")?;
-        check("effective_height", self.effective_height, self.effective_height < self.commissure_height, "< commissure_height")?;
+        check(
+            "commissure_radius",
+            self.commissure_radius,
+            self.commissure_radius <= self.annulus_radius,
+            "≤ annulus_radius",
+        )?;
+        check(
+            "effective_height",
+            self.effective_height,
+            self.effective_height < self.commissure_height,
+            "< commissure_height",
+        )?;
         check(
             "coaptation_height",
             self.coaptation_height,
@@ -238,7 +248,12 @@ impl ValveParams {
             "in [0, 0.9]",
         )?;
         check("bav_open_inset", self.bav_open_inset, (0.0..0.9).contains(&self.bav_open_inset), "in [0, 0.9)")?;
-        check("uav_slit_fraction", self.uav_slit_fraction, self.uav_slit_fraction < 1.9, "< 1.9 (the slit must end inside the root)")?;
+        check(
+            "uav_slit_fraction",
+            self.uav_slit_fraction,
+            self.uav_slit_fraction < 1.9,
+            "< 1.9 (the slit must end inside the root)",
+        )?;
         Ok(())
     }
 

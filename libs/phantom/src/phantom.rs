@@ -132,7 +132,9 @@ impl Phantom {
         let corners: Vec<Point3<f64>> = [-1.0, 1.0]
             .iter()
             .flat_map(|&x| [-1.0, 1.0].map(move |y| (x, y)))
-            .flat_map(|(x, y)| [-p.lvot_length, p.sinus_height + p.aorta_length].map(move |z| Point3::new(x * r, y * r, z)))
+            .flat_map(|(x, y)| {
+                [-p.lvot_length, p.sinus_height + p.aorta_length].map(move |z| Point3::new(x * r, y * r, z))
+            })
             .collect();
         let pad = self.motion.spec.warp_amplitude_mm * (state == ValveState::Closed) as u8 as f64;
         self.box_of(state, &corners, pad)
@@ -147,7 +149,8 @@ impl Phantom {
     fn box_of(&self, state: ValveState, valve_points: &[Point3<f64>], pad: f64) -> (Point3<f64>, Point3<f64>) {
         let pose = &self.motion.state(state).pose;
         let first = pose * valve_points[0];
-        let (lo, hi) = valve_points.iter().map(|q| pose * q).fold((first, first), |(lo, hi), w| (lo.inf(&w), hi.sup(&w)));
+        let (lo, hi) =
+            valve_points.iter().map(|q| pose * q).fold((first, first), |(lo, hi), w| (lo.inf(&w), hi.sup(&w)));
         (lo - Vector3::repeat(pad), hi + Vector3::repeat(pad))
     }
 

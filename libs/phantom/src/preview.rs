@@ -14,7 +14,6 @@
 //! colour halfway to white; 3, 6, … the colour at half brightness. Later overlays are
 //! drawn over earlier ones.
 
-
 use std::path::Path;
 
 use vt_volume::{GrayVolume, LabelVolume, GRID_TOLERANCE_MM};
@@ -56,7 +55,11 @@ pub fn render_preview(
 }
 
 /// The preview as pixels (what [`render_preview`] writes).
-pub fn preview_image(image: &GrayVolume, overlays: &[(&LabelVolume, [u8; 3])], window: (f32, f32)) -> Result<RgbImage, ImagingError> {
+pub fn preview_image(
+    image: &GrayVolume,
+    overlays: &[(&LabelVolume, [u8; 3])],
+    window: (f32, f32),
+) -> Result<RgbImage, ImagingError> {
     let (lo, hi) = window;
     if !(lo.is_finite() && hi.is_finite() && lo < hi) {
         return Err(ImagingError::Parameter {

@@ -41,8 +41,8 @@ fn layout_keeps_physical_aspect_and_window_maps_exactly() {
     assert_eq!(img.pixel(7, 10), light_red); // top edge
     assert_eq!(img.pixel(7, 15), [window_grey(7.0, 4.0, 12.0); 3]); // interior: plain grey
     assert_eq!(img.pixel(4, 15), [0; 3]); // outside, i = 4 → black
-    // Coronal panel (x from 24): rows are 2-mm k voxels drawn 2 pixels high; k = 3..=6
-    // → rows 19 − 2·6 − 1 = 6 ..= 19 − 2·3 = 13.
+                                          // Coronal panel (x from 24): rows are 2-mm k voxels drawn 2 pixels high; k = 3..=6
+                                          // → rows 19 − 2·6 − 1 = 6 ..= 19 − 2·3 = 13.
     assert_eq!(img.pixel(24 + 7, 6), light_red);
     assert_eq!(img.pixel(24 + 7, 13), light_red);
     assert_eq!(img.pixel(24 + 7, 9), [window_grey(7.0, 4.0, 12.0); 3]);

@@ -75,7 +75,12 @@ pub struct StrainTruth {
 }
 
 /// The exact continuum strain at (k, u, v) and the circumferential direction there.
-pub fn continuum_strain(geometry: &ValveGeometry, k: usize, u: f64, v: f64) -> Result<(StrainMeasures, Vector3<f64>), PhantomError> {
+pub fn continuum_strain(
+    geometry: &ValveGeometry,
+    k: usize,
+    u: f64,
+    v: f64,
+) -> Result<(StrainMeasures, Vector3<f64>), PhantomError> {
     let (xu_o, xv_o) = geometry.tangents(ValveState::Open, k, u, v);
     let (xu_c, xv_c) = geometry.tangents(ValveState::Closed, k, u, v);
     let metric = |a: Vector3<f64>, b: Vector3<f64>| Matrix2::new(a.dot(&a), a.dot(&b), b.dot(&a), b.dot(&b));

@@ -29,7 +29,8 @@ pub fn wall_radius(p: &ValveParams, cusps: &[Cusp], phi: f64, z: f64) -> (f64, f
         return (p.stj_radius, 0.0);
     }
     let shape = (PI * sinus_position(cusps, phi)).sin().max(0.0).sqrt();
-    let radius = p.annulus_radius + (p.stj_radius - p.annulus_radius) * z / h + p.sinus_bulge * (PI * z / h).sin() * shape;
+    let radius =
+        p.annulus_radius + (p.stj_radius - p.annulus_radius) * z / h + p.sinus_bulge * (PI * z / h).sin() * shape;
     let slope = (p.stj_radius - p.annulus_radius) / h + p.sinus_bulge * PI / h * (PI * z / h).cos() * shape;
     (radius, slope)
 }
@@ -38,7 +39,13 @@ pub fn wall_radius(p: &ValveParams, cusps: &[Cusp], phi: f64, z: f64) -> (f64, f
 /// inside) that lies inside a half-space: exact partial volume of a planar boundary.
 pub fn ramp(d: f64, blur: f64) -> f64 {
     if blur <= 0.0 {
-        return if d > 0.0 { 1.0 } else if d < 0.0 { 0.0 } else { 0.5 };
+        return if d > 0.0 {
+            1.0
+        } else if d < 0.0 {
+            0.0
+        } else {
+            0.5
+        };
     }
     (d / blur + 0.5).clamp(0.0, 1.0)
 }

@@ -104,6 +104,11 @@ impl PaperStrain {
     pub fn sum(step1: &StrainMeasures, step2: &StrainMeasures) -> Self {
         let e = step1.green_lagrange + step2.green_lagrange;
         let deviator = e - Matrix3::identity() * (e.trace() / 3.0);
-        PaperStrain { green_lagrange: e, areal: step1.areal + step2.areal, magnitude: frobenius(&e), effective: frobenius(&deviator) }
+        PaperStrain {
+            green_lagrange: e,
+            areal: step1.areal + step2.areal,
+            magnitude: frobenius(&e),
+            effective: frobenius(&deviator),
+        }
     }
 }

@@ -196,7 +196,12 @@ fn metric_strain_matches_finite_differences_of_the_map() {
 
 #[test]
 fn degenerate_reference_triangle_is_named() {
-    let reference = vec![Point3::new(0.0, 0.0, 0.0), Point3::new(1.0, 0.0, 0.0), Point3::new(0.0, 1.0, 0.0), Point3::new(2.0, 0.0, 0.0)];
+    let reference = vec![
+        Point3::new(0.0, 0.0, 0.0),
+        Point3::new(1.0, 0.0, 0.0),
+        Point3::new(0.0, 1.0, 0.0),
+        Point3::new(2.0, 0.0, 0.0),
+    ];
     let triangles = vec![[0, 1, 2], [0, 1, 3]];
     let circ = vec![Vector3::x(); 2];
     let err = triangle_strains(&reference, &reference, &triangles, &circ).unwrap_err();
@@ -211,7 +216,11 @@ fn degenerate_reference_triangle_is_named() {
 #[test]
 fn area_weighted_statistics_per_group() {
     let reference = [Point3::new(0.0, 0.0, 0.0), Point3::new(1.0, 0.0, 0.0), Point3::new(0.0, 1.0, 0.0)];
-    let stretched = |l: f64| triangle_strain(&reference, &reference.map(|p| Point3::new(l * p.x, p.y, 0.0)), &Vector3::x(), 0).unwrap().measures;
+    let stretched = |l: f64| {
+        triangle_strain(&reference, &reference.map(|p| Point3::new(l * p.x, p.y, 0.0)), &Vector3::x(), 0)
+            .unwrap()
+            .measures
+    };
     let measures = [stretched(1.1), stretched(1.3), stretched(0.9)];
     let weights = [1.0, 3.0, 2.0];
     let stats = area_weighted_statistics(&measures, &weights, &[1, 1, 3], None).unwrap();
@@ -232,7 +241,10 @@ fn area_weighted_statistics_per_group() {
         }
     }
     let by_label = serde_json::to_value(&stats).unwrap();
-    assert!(by_label["all"]["areal"]["mean"].is_number() && by_label["3"]["effective"]["min"].is_number(), "{by_label}");
+    assert!(
+        by_label["all"]["areal"]["mean"].is_number() && by_label["3"]["effective"]["min"].is_number(),
+        "{by_label}"
+    );
     assert!(area_weighted_statistics(&measures, &weights, &[1, 1, 3], Some(&[false; 3])).is_err());
 }
 

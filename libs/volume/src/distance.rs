@@ -17,10 +17,7 @@ pub fn distance_transform(mask: &BinaryVolume) -> Result<Volume<f64>, VolumeErro
         return Err(VolumeError::Invalid("empty mask".into()));
     }
     let squared = squared_distance_to(mask, |v| v != 0);
-    Volume::from_vec(
-        mask.geometry().clone(),
-        squared.into_iter().map(f64::sqrt).collect(),
-    )
+    Volume::from_vec(mask.geometry().clone(), squared.into_iter().map(f64::sqrt).collect())
 }
 
 /// Signed distance in mm: positive outside the mask (distance to the nearest mask
@@ -40,9 +37,7 @@ pub fn signed_distance(mask: &BinaryVolume) -> Result<Volume<f64>, VolumeError> 
         return Err(VolumeError::Invalid("empty mask".into()));
     }
     if inside == mask.data().len() {
-        return Err(VolumeError::Invalid(
-            "mask fills the whole grid; no outside voxel".into(),
-        ));
+        return Err(VolumeError::Invalid("mask fills the whole grid; no outside voxel".into()));
     }
     let to_inside = squared_distance_to(mask, |v| v != 0);
     let to_outside = squared_distance_to(mask, |v| v == 0);
@@ -59,16 +54,10 @@ pub fn signed_distance(mask: &BinaryVolume) -> Result<Volume<f64>, VolumeError> 
 fn squared_distance_to(mask: &BinaryVolume, is_target: impl Fn(u8) -> bool) -> Vec<f64> {
     let geometry = mask.geometry();
     let dims = geometry.dims;
-    let mut f: Vec<f64> = mask
-        .data()
-        .iter()
-        .map(|&v| if is_target(v) { 0.0 } else { f64::INFINITY })
-        .collect();
+    let mut f: Vec<f64> = mask.data().iter().map(|&v| if is_target(v) { 0.0 } else { f64::INFINITY }).collect();
     for axis in 0..3 {
         let w = geometry.spacing[axis] * geometry.spacing[axis];
-        f = map_lines(&f, dims, axis, |input, output| {
-            lower_envelope(input, output, w)
-        });
+        f = map_lines(&f, dims, axis, |input, output| lower_envelope(input, output, w));
     }
     f
 }
@@ -125,10 +114,8 @@ mod tests {
     fn brute_force(mask: &BinaryVolume, target: u8) -> Vec<f64> {
         let g = mask.geometry();
         let s = g.spacing;
-        let targets: Vec<[usize; 3]> = (0..g.len())
-            .filter(|&n| (mask.data()[n] != 0) == (target != 0))
-            .map(|n| g.ijk(n))
-            .collect();
+        let targets: Vec<[usize; 3]> =
+            (0..g.len()).filter(|&n| (mask.data()[n] != 0) == (target != 0)).map(|n| g.ijk(n)).collect();
         (0..g.len())
             .map(|n| {
                 let a = g.ijk(n);
@@ -158,31 +145,15 @@ mod tests {
             let mask = random_mask(g, density, seed as u64 + 1);
             let dt = distance_transform(&mask).unwrap();
             let expect = brute_force(&mask, 1);
-            let worst = dt
-                .data()
-                .iter()
-                .zip(&expect)
-                .map(|(a, b)| (a - b).abs())
-                .fold(0.0, f64::max);
+            let worst = dt.data().iter().zip(&expect).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
             assert!(worst < 1e-9, "case {seed}: max deviation {worst}");
-            assert!(dt
-                .data()
-                .iter()
-                .zip(mask.data())
-                .all(|(d, &m)| (m != 0) == (*d == 0.0)));
+            assert!(dt.data().iter().zip(mask.data()).all(|(d, &m)| (m != 0) == (*d == 0.0)));
 
             let sd = signed_distance(&mask).unwrap();
             let to_outside = brute_force(&mask, 0);
             for n in 0..g_len(&mask) {
-                let e = if mask.data()[n] != 0 {
-                    -to_outside[n]
-                } else {
-                    expect[n]
-                };
-                assert!(
-                    (sd.data()[n] - e).abs() < 1e-9,
-                    "signed case {seed} voxel {n}"
-                );
+                let e = if mask.data()[n] != 0 { -to_outside[n] } else { expect[n] };
+                assert!((sd.data()[n] - e).abs() < 1e-9, "signed case {seed} voxel {n}");
             }
         }
     }
@@ -198,8 +169,7 @@ mod tests {
         *mask.get_mut(1, 2, 0) = 1;
         let dt = distance_transform(&mask).unwrap();
         let d = *dt.get(4, 0, 2);
-        let expect =
-            ((3.0f64 * 0.5).powi(2) + (2.0f64 * 1.5).powi(2) + (2.0f64 * 2.5).powi(2)).sqrt();
+        let expect = ((3.0f64 * 0.5).powi(2) + (2.0f64 * 1.5).powi(2) + (2.0f64 * 2.5).powi(2)).sqrt();
         assert!((d - expect).abs() < 1e-12);
     }
 
@@ -207,16 +177,10 @@ mod tests {
     fn empty_and_full_masks_are_errors() {
         let g = Geometry::new([4, 4, 4], [1.0; 3], [0.0; 3]).unwrap();
         let empty = BinaryVolume::filled(g.clone(), 0);
-        assert!(
-            matches!(distance_transform(&empty), Err(VolumeError::Invalid(m)) if m == "empty mask")
-        );
+        assert!(matches!(distance_transform(&empty), Err(VolumeError::Invalid(m)) if m == "empty mask"));
         assert!(signed_distance(&empty).is_err());
         let full = BinaryVolume::filled(g, 1);
-        assert!(distance_transform(&full)
-            .unwrap()
-            .data()
-            .iter()
-            .all(|&d| d == 0.0));
+        assert!(distance_transform(&full).unwrap().data().iter().all(|&d| d == 0.0));
         assert!(signed_distance(&full).is_err());
     }
 

@@ -29,12 +29,7 @@ impl Geometry {
         origin: [f64; 3],
         direction: Matrix3<f64>,
     ) -> Result<Self, VolumeError> {
-        let g = Geometry {
-            dims,
-            spacing: Vector3::from(spacing),
-            origin: Vector3::from(origin),
-            direction,
-        };
+        let g = Geometry { dims, spacing: Vector3::from(spacing), origin: Vector3::from(origin), direction };
         g.validate()?;
         Ok(g)
     }
@@ -42,10 +37,7 @@ impl Geometry {
     /// Checks the invariants; used by every constructor and by file readers.
     pub fn validate(&self) -> Result<(), VolumeError> {
         if self.dims.contains(&0) {
-            return Err(VolumeError::Geometry(format!(
-                "dimension is zero: {:?}",
-                self.dims
-            )));
+            return Err(VolumeError::Geometry(format!("dimension is zero: {:?}", self.dims)));
         }
         for (axis, s) in self.spacing.iter().enumerate() {
             if !s.is_finite() || *s <= 0.0 {
@@ -55,17 +47,11 @@ impl Geometry {
             }
         }
         if self.origin.iter().any(|o| !o.is_finite()) {
-            return Err(VolumeError::Geometry(format!(
-                "origin is not finite: {:?}",
-                self.origin
-            )));
+            return Err(VolumeError::Geometry(format!("origin is not finite: {:?}", self.origin)));
         }
         let dtd = self.direction.transpose() * self.direction;
         if (dtd - Matrix3::identity()).abs().max() > 1e-4 {
-            return Err(VolumeError::Geometry(format!(
-                "direction matrix is not orthonormal: {}",
-                self.direction
-            )));
+            return Err(VolumeError::Geometry(format!("direction matrix is not orthonormal: {}", self.direction)));
         }
         Ok(())
     }
@@ -126,8 +112,7 @@ impl Geometry {
         let dtd = direction.transpose() * direction;
         if (dtd - Matrix3::identity()).abs().max() > 1e-3 {
             return Err(VolumeError::Geometry(
-                "voxel-to-world affine has a shear; only rotations and spacings are supported"
-                    .into(),
+                "voxel-to-world affine has a shear; only rotations and spacings are supported".into(),
             ));
         }
         // Re-orthonormalise the small rounding left by float32 header storage.
@@ -150,11 +135,7 @@ impl Geometry {
     pub fn world_to_voxel(&self, world: &Point3<f64>) -> Point3<f64> {
         let d = world.coords - self.origin;
         let local = self.direction.transpose() * d;
-        Point3::new(
-            local.x / self.spacing.x,
-            local.y / self.spacing.y,
-            local.z / self.spacing.z,
-        )
+        Point3::new(local.x / self.spacing.x, local.y / self.spacing.y, local.z / self.spacing.z)
     }
 
     /// Same grid, up to `tol_mm` in any voxel-corner position.

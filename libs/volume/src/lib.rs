@@ -41,15 +41,9 @@ pub enum VolumeError {
     #[error("invalid geometry: {0}")]
     Geometry(String),
     #[error("{path}: {message}")]
-    File {
-        path: std::path::PathBuf,
-        message: String,
-    },
+    File { path: std::path::PathBuf, message: String },
     #[error("{path}: {source}")]
-    Io {
-        path: std::path::PathBuf,
-        source: std::io::Error,
-    },
+    Io { path: std::path::PathBuf, source: std::io::Error },
     #[error("grids differ: {0}")]
     GridMismatch(String),
     #[error("{0}")]

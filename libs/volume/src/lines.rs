@@ -20,27 +20,23 @@ where
     let mut out = data.to_vec();
     match axis {
         0 => {
-            out.par_chunks_mut(nx)
-                .zip(data.par_chunks(nx))
-                .for_each(|(o, i)| f(i, o));
+            out.par_chunks_mut(nx).zip(data.par_chunks(nx)).for_each(|(o, i)| f(i, o));
         }
         1 => {
             // One z-slab per task; the y-lines of a slab are strided by nx inside it.
-            out.par_chunks_mut(nx * ny)
-                .zip(data.par_chunks(nx * ny))
-                .for_each(|(o, i)| {
-                    let mut line_in = Vec::with_capacity(ny);
-                    let mut line_out = vec![i[0]; ny];
-                    for x in 0..nx {
-                        line_in.clear();
-                        line_in.extend((0..ny).map(|y| i[x + nx * y]));
-                        line_out.copy_from_slice(&line_in);
-                        f(&line_in, &mut line_out);
-                        for y in 0..ny {
-                            o[x + nx * y] = line_out[y];
-                        }
+            out.par_chunks_mut(nx * ny).zip(data.par_chunks(nx * ny)).for_each(|(o, i)| {
+                let mut line_in = Vec::with_capacity(ny);
+                let mut line_out = vec![i[0]; ny];
+                for x in 0..nx {
+                    line_in.clear();
+                    line_in.extend((0..ny).map(|y| i[x + nx * y]));
+                    line_out.copy_from_slice(&line_in);
+                    f(&line_in, &mut line_out);
+                    for y in 0..ny {
+                        o[x + nx * y] = line_out[y];
                     }
-                });
+                }
+            });
         }
         _ => {
             // z-lines cross all slabs: compute each y-row's lines in a task, then

@@ -9,10 +9,7 @@ use crate::{Geometry, GrayVolume, Volume};
 /// Target voxel → source voxel coordinates, as a 3x3 matrix and offset.
 fn target_to_source(src: &Geometry, target: &Geometry) -> (Matrix3<f64>, Vector3<f64>) {
     let inv_src = Matrix3::from_diagonal(&src.spacing.map(|s| 1.0 / s)) * src.direction.transpose();
-    (
-        inv_src * target.linear(),
-        inv_src * (target.origin - src.origin),
-    )
+    (inv_src * target.linear(), inv_src * (target.origin - src.origin))
 }
 
 /// Evaluates `sample(source voxel coordinates)` at every target voxel, one x-row per task.
@@ -37,20 +34,12 @@ fn resample_with<T: Copy + Send + Sync>(
 
 /// Trilinear resampling of `src` onto `target`; `background` outside the source.
 pub fn resample_linear(src: &GrayVolume, target: &Geometry, background: f32) -> GrayVolume {
-    resample_with(src.geometry(), target, background, |p| {
-        src.sample_linear_voxel(p, background)
-    })
+    resample_with(src.geometry(), target, background, |p| src.sample_linear_voxel(p, background))
 }
 
 /// Nearest-neighbour resampling (labels, masks); `background` outside the source.
-pub fn resample_nearest<T: Copy + Send + Sync>(
-    src: &Volume<T>,
-    target: &Geometry,
-    background: T,
-) -> Volume<T> {
-    resample_with(src.geometry(), target, background, |p| {
-        src.sample_nearest_voxel(p, background)
-    })
+pub fn resample_nearest<T: Copy + Send + Sync>(src: &Volume<T>, target: &Geometry, background: T) -> Volume<T> {
+    resample_with(src.geometry(), target, background, |p| src.sample_nearest_voxel(p, background))
 }
 
 #[cfg(test)]
@@ -75,8 +64,7 @@ mod tests {
         let src_g = Geometry::new([20, 18, 16], [1.0, 1.2, 0.8], [-10.0, -10.0, -6.0]).unwrap();
         let src = linear_field(&src_g);
         let r = Rotation3::from_euler_angles(0.1, -0.2, 0.3).into_inner();
-        let target =
-            Geometry::with_direction([12, 10, 9], [0.7, 0.9, 1.1], [-4.0, -3.0, -2.0], r).unwrap();
+        let target = Geometry::with_direction([12, 10, 9], [0.7, 0.9, 1.1], [-4.0, -3.0, -2.0], r).unwrap();
         let out = resample_linear(&src, &target, -1000.0);
         let mut inside = 0;
         for n in 0..target.len() {

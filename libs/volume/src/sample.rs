@@ -53,11 +53,9 @@ impl GrayVolume {
     /// Trilinear interpolation at continuous voxel coordinates, `background` outside.
     pub fn sample_linear_voxel(&self, p: &Point3<f64>, background: f32) -> f32 {
         let dims = self.dims();
-        let (Some((i, fx)), Some((j, fy)), Some((k, fz))) = (
-            axis_cell(p.x, dims[0]),
-            axis_cell(p.y, dims[1]),
-            axis_cell(p.z, dims[2]),
-        ) else {
+        let (Some((i, fx)), Some((j, fy)), Some((k, fz))) =
+            (axis_cell(p.x, dims[0]), axis_cell(p.y, dims[1]), axis_cell(p.z, dims[2]))
+        else {
             return background;
         };
         let step = |axis: usize, at: usize| usize::from(dims[axis] > 1 && at + 1 < dims[axis]);
@@ -101,58 +99,32 @@ mod tests {
     #[test]
     fn linear_reproduces_an_affine_function() {
         let v = affine_volume();
-        for p in [
-            [0.3, 0.7, 2.9],
-            [5.0, 4.0, 3.0],
-            [0.0, 0.0, 0.0],
-            [2.5, 1.25, 0.125],
-        ] {
+        for p in [[0.3, 0.7, 2.9], [5.0, 4.0, 3.0], [0.0, 0.0, 0.0], [2.5, 1.25, 0.125]] {
             let w = v.geometry().voxel_to_world(&Point3::from(p));
             let expect = 2.0 * w.x - 3.0 * w.y + 0.5 * w.z + 7.0;
             let got = v.sample_linear(&w, f32::NAN) as f64;
             assert!((got - expect).abs() < 1e-4, "{p:?}: {got} vs {expect}");
         }
-        assert_eq!(
-            v.sample_linear_voxel(&Point3::new(5.01, 1.0, 1.0), -1.0),
-            -1.0
-        );
-        assert_eq!(
-            v.sample_linear_voxel(&Point3::new(1.0, -0.01, 1.0), -1.0),
-            -1.0
-        );
-        assert_eq!(
-            v.sample_linear_voxel(&Point3::new(f64::NAN, 1.0, 1.0), -1.0),
-            -1.0
-        );
+        assert_eq!(v.sample_linear_voxel(&Point3::new(5.01, 1.0, 1.0), -1.0), -1.0);
+        assert_eq!(v.sample_linear_voxel(&Point3::new(1.0, -0.01, 1.0), -1.0), -1.0);
+        assert_eq!(v.sample_linear_voxel(&Point3::new(f64::NAN, 1.0, 1.0), -1.0), -1.0);
     }
 
     #[test]
     fn nearest_picks_the_closest_voxel() {
         let g = Geometry::new([3, 3, 3], [2.0, 1.0, 1.0], [10.0, 0.0, 0.0]).unwrap();
         let v = Volume::from_vec(g, (0..27u16).collect()).unwrap();
-        assert_eq!(
-            v.sample_nearest(&Point3::new(12.9, 1.4, 0.6), 999),
-            1 + 3 + 9
-        );
+        assert_eq!(v.sample_nearest(&Point3::new(12.9, 1.4, 0.6), 999), 1 + 3 + 9);
         assert_eq!(v.sample_nearest(&Point3::new(14.9, 0.0, 0.0), 999), 2);
         assert_eq!(v.sample_nearest(&Point3::new(15.01, 0.0, 0.0), 999), 999);
-        assert_eq!(
-            v.sample_nearest_voxel(&Point3::new(-0.6, 0.0, 0.0), 999),
-            999
-        );
+        assert_eq!(v.sample_nearest_voxel(&Point3::new(-0.6, 0.0, 0.0), 999), 999);
     }
 
     #[test]
     fn flat_axis_samples_its_only_slice() {
         let g = Geometry::new([2, 2, 1], [1.0; 3], [0.0; 3]).unwrap();
         let v = GrayVolume::from_vec(g, vec![0.0, 1.0, 2.0, 3.0]).unwrap();
-        assert_eq!(
-            v.sample_linear_voxel(&Point3::new(0.5, 0.5, 0.0), -1.0),
-            1.5
-        );
-        assert_eq!(
-            v.sample_linear_voxel(&Point3::new(0.5, 0.5, 0.5), -1.0),
-            -1.0
-        );
+        assert_eq!(v.sample_linear_voxel(&Point3::new(0.5, 0.5, 0.0), -1.0), 1.5);
+        assert_eq!(v.sample_linear_voxel(&Point3::new(0.5, 0.5, 0.5), -1.0), -1.0);
     }
 }

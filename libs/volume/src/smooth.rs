@@ -53,9 +53,7 @@ fn half_kernel(sigma: f64, line_len: usize) -> Vec<f64> {
         return Vec::new();
     }
     let radius = ((TRUNCATE_SIGMAS * sigma).ceil() as usize).clamp(1, line_len);
-    let mut w: Vec<f64> = (0..=radius)
-        .map(|d| (-(d as f64).powi(2) / (2.0 * sigma * sigma)).exp())
-        .collect();
+    let mut w: Vec<f64> = (0..=radius).map(|d| (-(d as f64).powi(2) / (2.0 * sigma * sigma)).exp()).collect();
     let total = w[0] + 2.0 * w[1..].iter().sum::<f64>();
     w.iter_mut().for_each(|x| *x /= total);
     w
@@ -111,31 +109,17 @@ mod tests {
         let sig = [4.0f64, 2.0, 1.0];
         let norm = |s: f64| {
             let r = (4.0 * s).ceil() as i32;
-            (-r..=r)
-                .map(|d| (-(d as f64).powi(2) / (2.0 * s * s)).exp())
-                .sum::<f64>()
+            (-r..=r).map(|d| (-(d as f64).powi(2) / (2.0 * s * s)).exp()).sum::<f64>()
         };
         let expect = |d: [i32; 3]| -> f64 {
-            (0..3)
-                .map(|a| (-(d[a] as f64).powi(2) / (2.0 * sig[a] * sig[a])).exp() / norm(sig[a]))
-                .product()
+            (0..3).map(|a| (-(d[a] as f64).powi(2) / (2.0 * sig[a] * sig[a])).exp() / norm(sig[a])).product()
         };
         for d in [[0, 0, 0], [3, -1, 2], [-7, 4, -3], [16, 0, 0]] {
-            let got = *s.get(
-                (20 + d[0]) as usize,
-                (15 + d[1]) as usize,
-                (10 + d[2]) as usize,
-            );
-            assert!(
-                (got - expect(d)).abs() < 1e-12,
-                "{d:?}: {got} vs {}",
-                expect(d)
-            );
+            let got = *s.get((20 + d[0]) as usize, (15 + d[1]) as usize, (10 + d[2]) as usize);
+            assert!((got - expect(d)).abs() < 1e-12, "{d:?}: {got} vs {}", expect(d));
         }
         // Second moment along x ≈ σ² (4 voxels = 2 mm) for the truncated kernel.
-        let var_x: f64 = (0..41)
-            .map(|i| (i as f64 - 20.0).powi(2) * s.get(i, 15, 10))
-            .sum::<f64>()
+        let var_x: f64 = (0..41).map(|i| (i as f64 - 20.0).powi(2) * s.get(i, 15, 10)).sum::<f64>()
             / (0..41).map(|i| *s.get(i, 15, 10)).sum::<f64>();
         assert!((var_x - 16.0).abs() < 0.02, "variance {var_x}");
     }
@@ -144,10 +128,7 @@ mod tests {
     fn constant_stays_constant_and_linear_stays_linear_inside() {
         let g = Geometry::new([12, 10, 8], [1.0, 0.7, 1.3], [0.0; 3]).unwrap();
         let c = GrayVolume::filled(g.clone(), 42.5);
-        assert!(gaussian_smooth(&c, Sigma::Voxels([1.5, 2.0, 0.7]))
-            .data()
-            .iter()
-            .all(|&v| v == 42.5));
+        assert!(gaussian_smooth(&c, Sigma::Voxels([1.5, 2.0, 0.7])).data().iter().all(|&v| v == 42.5));
         let data = (0..g.len()).map(|n| g.ijk(n)[0] as f32 * 3.0).collect();
         let ramp = GrayVolume::from_vec(g, data).unwrap();
         let s = gaussian_smooth(&ramp, Sigma::Voxels([1.0, 0.0, 0.0]));
@@ -163,9 +144,7 @@ mod tests {
     #[test]
     fn same_bits_with_one_and_four_threads() {
         let g = Geometry::new([17, 13, 11], [0.8, 1.0, 1.2], [0.0; 3]).unwrap();
-        let data = (0..g.len())
-            .map(|n| ((n * 2654435761) % 997) as f32)
-            .collect();
+        let data = (0..g.len()).map(|n| ((n * 2654435761) % 997) as f32).collect();
         let v = GrayVolume::from_vec(g, data).unwrap();
         let (a, b) = run_in_pools(|| gaussian_smooth(&v, Sigma::Mm([1.3, 0.9, 2.2])));
         let bits = |v: &GrayVolume| v.data().iter().map(|x| x.to_bits()).collect::<Vec<_>>();

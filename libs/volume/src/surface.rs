@@ -67,14 +67,7 @@ fn is_even(p: [usize; 4]) -> bool {
 /// The 6 Kuhn tetrahedra of the unit cube as corner offsets, each ordered so
 /// that its orientation det[v1−v0, v2−v0, v3−v0] is positive.
 fn kuhn_tetrahedra() -> [[[usize; 3]; 4]; 6] {
-    let perms = [
-        [0, 1, 2],
-        [0, 2, 1],
-        [1, 0, 2],
-        [1, 2, 0],
-        [2, 0, 1],
-        [2, 1, 0],
-    ];
+    let perms = [[0, 1, 2], [0, 2, 1], [1, 0, 2], [1, 2, 0], [2, 0, 1], [2, 1, 0]];
     perms.map(|[a, b, c]| {
         let unit = |axis: usize| {
             let mut o = [0usize; 3];
@@ -121,11 +114,7 @@ impl Padded<'_> {
 
     /// Edge id: 7 edge directions (0/1 offsets) per lower end point.
     fn edge_key(&self, a: [usize; 3], b: [usize; 3]) -> u64 {
-        let (lo, hi) = if a.iter().sum::<usize>() < b.iter().sum::<usize>() {
-            (a, b)
-        } else {
-            (b, a)
-        };
+        let (lo, hi) = if a.iter().sum::<usize>() < b.iter().sum::<usize>() { (a, b) } else { (b, a) };
         let code = (hi[0] - lo[0]) + 2 * (hi[1] - lo[1]) + 4 * (hi[2] - lo[2]);
         self.linear(lo) * 7 + (code as u64 - 1)
     }
@@ -134,11 +123,7 @@ impl Padded<'_> {
     fn crossing(&self, key: u64) -> Point3<f64> {
         let code = (key % 7 + 1) as usize;
         let l = (key / 7) as usize;
-        let lo = [
-            l % self.dims[0],
-            (l / self.dims[0]) % self.dims[1],
-            l / (self.dims[0] * self.dims[1]),
-        ];
+        let lo = [l % self.dims[0], (l / self.dims[0]) % self.dims[1], l / (self.dims[0] * self.dims[1])];
         let delta = [code & 1, (code >> 1) & 1, (code >> 2) & 1];
         let hi = [lo[0] + delta[0], lo[1] + delta[1], lo[2] + delta[2]];
         let t = match (self.value(lo), self.value(hi)) {
@@ -146,11 +131,7 @@ impl Padded<'_> {
             _ => 0.5,
         };
         // A NaN or infinite neighbour (never inside) gives no usable fraction.
-        let t = if t.is_finite() {
-            t.clamp(0.0, 1.0)
-        } else {
-            0.5
-        };
+        let t = if t.is_finite() { t.clamp(0.0, 1.0) } else { 0.5 };
         Point3::from([0, 1, 2].map(|a| lo[a] as f64 - 1.0 + t * delta[a] as f64))
     }
 }
@@ -188,11 +169,7 @@ fn tetrahedron_triangles(padded: &Padded, corners: [[usize; 3]; 4], out: &mut Ve
 /// Iso-surface `{field = iso}` around the region `{field > iso}`.
 pub fn marching_cubes(field: &Volume<f32>, iso: f32) -> IsoSurface {
     let d = field.dims();
-    let padded = Padded {
-        field,
-        dims: [d[0] + 2, d[1] + 2, d[2] + 2],
-        iso,
-    };
+    let padded = Padded { field, dims: [d[0] + 2, d[1] + 2, d[2] + 2], iso };
     let tets = kuhn_tetrahedra();
     // Cubes have lower corners 0..=d on each padded axis; one z-slab per task.
     let slabs: Vec<Vec<[u64; 3]>> = (0..=d[2])
@@ -203,8 +180,7 @@ pub fn marching_cubes(field: &Volume<f32>, iso: f32) -> IsoSurface {
                 for x in 0..=d[0] {
                     let corner = |o: [usize; 3]| [x + o[0], y + o[1], z + o[2]];
                     let first = padded.inside(corner([0, 0, 0]));
-                    let uniform = (1..8)
-                        .all(|c| padded.inside(corner([c & 1, (c >> 1) & 1, c >> 2])) == first);
+                    let uniform = (1..8).all(|c| padded.inside(corner([c & 1, (c >> 1) & 1, c >> 2])) == first);
                     if uniform {
                         continue;
                     }
@@ -221,10 +197,7 @@ pub fn marching_cubes(field: &Volume<f32>, iso: f32) -> IsoSurface {
     keys.par_sort_unstable();
     keys.dedup();
     let geometry = field.geometry();
-    let vertices = keys
-        .par_iter()
-        .map(|&k| geometry.voxel_to_world(&padded.crossing(k)))
-        .collect();
+    let vertices = keys.par_iter().map(|&k| geometry.voxel_to_world(&padded.crossing(k))).collect();
     let flip = geometry.direction.determinant() < 0.0;
     let index = |k: u64| keys.binary_search(&k).unwrap_or(0) as u32;
     let triangles = key_triangles
@@ -238,10 +211,7 @@ pub fn marching_cubes(field: &Volume<f32>, iso: f32) -> IsoSurface {
             }
         })
         .collect();
-    IsoSurface {
-        vertices,
-        triangles,
-    }
+    IsoSurface { vertices, triangles }
 }
 
 /// Surface of the voxels carrying `label` (the boundary half-way between label

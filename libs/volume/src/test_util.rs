@@ -33,13 +33,7 @@ pub(crate) fn random_mask(g: Geometry, density: f64, seed: u64) -> BinaryVolume 
 
 /// Runs `f` in a 1-thread and in a 4-thread rayon pool.
 pub(crate) fn run_in_pools<R: Send>(f: impl Fn() -> R + Sync) -> (R, R) {
-    let one = rayon::ThreadPoolBuilder::new()
-        .num_threads(1)
-        .build()
-        .unwrap();
-    let four = rayon::ThreadPoolBuilder::new()
-        .num_threads(4)
-        .build()
-        .unwrap();
+    let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
+    let four = rayon::ThreadPoolBuilder::new().num_threads(4).build().unwrap();
     (one.install(&f), four.install(&f))
 }

@@ -77,20 +77,14 @@ impl<T> Volume<T> {
         T: Sync,
     {
         use rayon::prelude::*;
-        Volume {
-            geometry: self.geometry.clone(),
-            data: self.data.par_iter().map(f).collect(),
-        }
+        Volume { geometry: self.geometry.clone(), data: self.data.par_iter().map(f).collect() }
     }
 }
 
 impl<T: Clone> Volume<T> {
     pub fn filled(geometry: Geometry, value: T) -> Self {
         let n = geometry.len();
-        Volume {
-            geometry,
-            data: vec![value; n],
-        }
+        Volume { geometry, data: vec![value; n] }
     }
 }
 

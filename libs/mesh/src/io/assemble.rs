@@ -42,18 +42,10 @@ impl RawMesh {
     /// Triangulates, maps the reserved arrays and validates. `what` names the format.
     pub fn into_trimesh(self, path: &Path, what: &str) -> Result<TriMesh, MeshError> {
         let nv = self.vertices.len();
-        if let Some((i, p)) = self
-            .vertices
-            .iter()
-            .enumerate()
-            .find(|(_, p)| !p.coords.iter().all(|c| c.is_finite()))
-        {
+        if let Some((i, p)) = self.vertices.iter().enumerate().find(|(_, p)| !p.coords.iter().all(|c| c.is_finite())) {
             return Err(file_error(
                 path,
-                format!(
-                    "{what}: point {i} has a non-finite coordinate {:?}",
-                    p.coords.as_slice()
-                ),
+                format!("{what}: point {i} has a non-finite coordinate {:?}", p.coords.as_slice()),
             ));
         }
         for a in &self.point_arrays {
@@ -73,10 +65,7 @@ impl RawMesh {
                 ));
             }
             if len < 3 {
-                return Err(file_error(
-                    path,
-                    format!("{what}: face {f} has {len} vertices, expected at least 3"),
-                ));
+                return Err(file_error(path, format!("{what}: face {f} has {len} vertices, expected at least 3")));
             }
             for i in 0..len - 2 {
                 let tri = match kind {
@@ -85,10 +74,7 @@ impl RawMesh {
                     FaceKind::Strip => [ids[i + 1], ids[i], ids[i + 2]],
                 };
                 if tri[0] == tri[1] || tri[1] == tri[2] || tri[0] == tri[2] {
-                    return Err(file_error(
-                        path,
-                        format!("{what}: face {f} repeats a vertex in triangle {tri:?}"),
-                    ));
+                    return Err(file_error(path, format!("{what}: face {f} repeats a vertex in triangle {tri:?}")));
                 }
                 triangles.push(tri);
                 source_face.push(f);
@@ -122,14 +108,7 @@ impl RawMesh {
                 point_data.push(a);
             }
         }
-        let mesh = TriMesh {
-            vertices: self.vertices,
-            triangles,
-            leaflet,
-            boundary,
-            point_data,
-            cell_data,
-        };
+        let mesh = TriMesh { vertices: self.vertices, triangles, leaflet, boundary, point_data, cell_data };
         mesh.validate().map_err(|e| file_error(path, format!("{what}: {e}")))?;
         Ok(mesh)
     }
@@ -160,10 +139,7 @@ fn reserved_codes(
     max: i64,
 ) -> Result<Vec<i64>, MeshError> {
     if comps != 1 {
-        return Err(file_error(
-            path,
-            format!("{what}: array '{name}' has {comps} components, expected 1"),
-        ));
+        return Err(file_error(path, format!("{what}: array '{name}' has {comps} components, expected 1")));
     }
     v.iter()
         .enumerate()
@@ -184,17 +160,9 @@ fn reserved_codes(
 /// list with an integer type), then the mesh's own (an own array that reuses the reserved
 /// name is skipped: the reserved field wins).
 pub(crate) fn arrays_for_writing(mesh: &TriMesh) -> (Vec<DataArray>, Vec<DataArray>) {
-    let mut points = vec![DataArray::new(
-        BOUNDARY,
-        1,
-        mesh.boundary.iter().map(|b| b.code() as f64).collect(),
-    )];
+    let mut points = vec![DataArray::new(BOUNDARY, 1, mesh.boundary.iter().map(|b| b.code() as f64).collect())];
     points.extend(mesh.point_data.iter().filter(|a| a.name != BOUNDARY).cloned());
-    let mut cells = vec![DataArray::new(
-        LEAFLET,
-        1,
-        mesh.leaflet.iter().map(|&l| l as f64).collect(),
-    )];
+    let mut cells = vec![DataArray::new(LEAFLET, 1, mesh.leaflet.iter().map(|&l| l as f64).collect())];
     cells.extend(mesh.cell_data.iter().filter(|a| a.name != LEAFLET).cloned());
     (points, cells)
 }

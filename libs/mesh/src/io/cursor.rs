@@ -20,22 +20,12 @@ pub(crate) struct Cursor<'a> {
 
 impl<'a> Cursor<'a> {
     pub fn new(data: &'a [u8], path: &'a Path, what: &'static str) -> Self {
-        Cursor {
-            data,
-            pos: 0,
-            line: 1,
-            path,
-            what,
-            pending_newline: false,
-        }
+        Cursor { data, pos: 0, line: 1, path, what, pending_newline: false }
     }
 
     /// An error at the current line.
     pub fn error(&self, message: impl AsRef<str>) -> MeshError {
-        file_error(
-            self.path,
-            format!("{} line {}: {}", self.what, self.line, message.as_ref()),
-        )
+        file_error(self.path, format!("{} line {}: {}", self.what, self.line, message.as_ref()))
     }
 
     pub fn remaining(&self) -> usize {
@@ -85,8 +75,7 @@ impl<'a> Cursor<'a> {
 
     /// Next token, which must exist; `expected` says what it should be.
     pub fn expect_token(&mut self, expected: &str) -> Result<&'a str, MeshError> {
-        self.token()?
-            .ok_or_else(|| self.error(format!("file ends where {expected} was expected")))
+        self.token()?.ok_or_else(|| self.error(format!("file ends where {expected} was expected")))
     }
 
     /// True (and consumed) when the next token is `word`; otherwise nothing is consumed.
@@ -129,9 +118,7 @@ impl<'a> Cursor<'a> {
             self.take_pending_newline();
         }
         let min_bytes = if binary { ty.size() } else { 2 };
-        let needed = n
-            .checked_mul(min_bytes)
-            .ok_or_else(|| self.error(format!("{what}: count {n} is too large")))?;
+        let needed = n.checked_mul(min_bytes).ok_or_else(|| self.error(format!("{what}: count {n} is too large")))?;
         if needed > self.remaining() + usize::from(!binary) {
             return Err(self.error(format!(
                 "{what}: expected {n} values of {} bytes{}, but only {} bytes are left (truncated file?)",
@@ -147,9 +134,7 @@ impl<'a> Cursor<'a> {
         }
         let mut out = Vec::with_capacity(n);
         for i in 0..n {
-            let t = self
-                .token()?
-                .ok_or_else(|| self.error(format!("{what}: file ends after {i} of {n} values")))?;
+            let t = self.token()?.ok_or_else(|| self.error(format!("{what}: file ends after {i} of {n} values")))?;
             let v = parse_number(t, ty)
                 .ok_or_else(|| self.error(format!("{what}: value {i} is '{t}', expected a number of type {ty:?}")))?;
             out.push(v);

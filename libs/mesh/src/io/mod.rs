@@ -61,10 +61,7 @@ pub fn read_mesh(path: impl AsRef<Path>) -> Result<TriMesh, MeshError> {
             ))
         }
     };
-    let bytes = std::fs::read(path).map_err(|source| MeshError::Io {
-        path: path.to_path_buf(),
-        source,
-    })?;
+    let bytes = std::fs::read(path).map_err(|source| MeshError::Io { path: path.to_path_buf(), source })?;
     parse(&bytes, path)
 }
 
@@ -89,32 +86,20 @@ pub fn write_mesh_auto(path: impl AsRef<Path>, mesh: &TriMesh) -> Result<(), Mes
     match extension(path).as_str() {
         "vtk" => write_mesh(path, mesh, MeshFormat::VtkBinary),
         "vtp" => write_mesh(path, mesh, MeshFormat::VtpBinary),
-        other => Err(file_error(
-            path,
-            format!("cannot write meshes as '.{other}', expected .vtk or .vtp"),
-        )),
+        other => Err(file_error(path, format!("cannot write meshes as '.{other}', expected .vtk or .vtp"))),
     }
 }
 
 fn extension(path: &Path) -> String {
-    path.extension()
-        .and_then(|e| e.to_str())
-        .unwrap_or("")
-        .to_ascii_lowercase()
+    path.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase()
 }
 
 pub(crate) fn file_error(path: &Path, message: impl Into<String>) -> MeshError {
-    MeshError::File {
-        path: path.to_path_buf(),
-        message: message.into(),
-    }
+    MeshError::File { path: path.to_path_buf(), message: message.into() }
 }
 
 fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), MeshError> {
-    vt_atomic_file::write_bytes(path, bytes).map_err(|source| MeshError::Io {
-        path: path.to_path_buf(),
-        source,
-    })
+    vt_atomic_file::write_bytes(path, bytes).map_err(|source| MeshError::Io { path: path.to_path_buf(), source })
 }
 
 #[cfg(test)]

@@ -87,20 +87,12 @@ fn header(c: &mut Cursor) -> Result<(Encoding, Vec<Element>), MeshError> {
                 })
             }
             ["element", name, count] => {
-                let count = count
-                    .parse()
-                    .map_err(|_| c.error(format!("element '{name}' count '{count}' is not a count")))?;
-                elements.push(Element {
-                    name: name.to_string(),
-                    count,
-                    props: Vec::new(),
-                });
+                let count =
+                    count.parse().map_err(|_| c.error(format!("element '{name}' count '{count}' is not a count")))?;
+                elements.push(Element { name: name.to_string(), count, props: Vec::new() });
             }
             ["property", "list", ct, it, name] => {
-                let kind = PropKind::List {
-                    count: ply_type(c, ct)?,
-                    item: ply_type(c, it)?,
-                };
+                let kind = PropKind::List { count: ply_type(c, ct)?, item: ply_type(c, it)? };
                 add_prop(c, &mut elements, name, kind)?;
             }
             ["property", ty, name] => {
@@ -121,9 +113,7 @@ fn ply_type(c: &Cursor, name: &str) -> Result<Scalar, MeshError> {
 }
 
 fn add_prop(c: &Cursor, elements: &mut [Element], name: &str, kind: PropKind) -> Result<(), MeshError> {
-    let e = elements
-        .last_mut()
-        .ok_or_else(|| c.error(format!("property '{name}' before any element")))?;
+    let e = elements.last_mut().ok_or_else(|| c.error(format!("property '{name}' before any element")))?;
     e.props.push((name.to_string(), kind));
     Ok(())
 }
@@ -161,11 +151,7 @@ fn read_prop(c: &mut Cursor, kind: PropKind, enc: Encoding, what: &str) -> Resul
     match kind {
         PropKind::Scalar(s) => c.values(1, s, binary, big, what),
         PropKind::List { count, item } => {
-            let n = if binary {
-                c.binary_value(count, big, what)?
-            } else {
-                c.values(1, count, false, false, what)?[0]
-            };
+            let n = if binary { c.binary_value(count, big, what)? } else { c.values(1, count, false, false, what)?[0] };
             let n = to_index(n).ok_or_else(|| c.error(format!("{what}: list length {n} is not a count")))? as usize;
             c.values(n, item, binary, big, what)
         }
@@ -173,11 +159,7 @@ fn read_prop(c: &mut Cursor, kind: PropKind, enc: Encoding, what: &str) -> Resul
 }
 
 fn read_vertices(c: &mut Cursor, e: &Element, enc: Encoding, raw: &mut RawMesh) -> Result<(), MeshError> {
-    let find = |axis: &str| {
-        e.props
-            .iter()
-            .position(|(n, k)| n == axis && matches!(k, PropKind::Scalar(_)))
-    };
+    let find = |axis: &str| e.props.iter().position(|(n, k)| n == axis && matches!(k, PropKind::Scalar(_)));
     let (Some(ix), Some(iy), Some(iz)) = (find("x"), find("y"), find("z")) else {
         return Err(c.error("the vertex element lacks scalar properties x, y and z"));
     };
@@ -208,9 +190,7 @@ fn read_faces(c: &mut Cursor, e: &Element, enc: Encoding, raw: &mut RawMesh) -> 
         .iter()
         .position(|(n, k)| (n == "vertex_indices" || n == "vertex_index") && matches!(k, PropKind::List { .. }))
         .ok_or_else(|| c.error("the face element lacks a list property vertex_indices"))?;
-    let extra: Vec<usize> = (0..e.props.len())
-        .filter(|&i| matches!(e.props[i].1, PropKind::Scalar(_)))
-        .collect();
+    let extra: Vec<usize> = (0..e.props.len()).filter(|&i| matches!(e.props[i].1, PropKind::Scalar(_))).collect();
     let mut arrays: Vec<Vec<f64>> = vec![Vec::new(); extra.len()];
     for f in 0..e.count {
         for (i, (name, kind)) in e.props.iter().enumerate() {

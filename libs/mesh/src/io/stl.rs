@@ -15,11 +15,7 @@ pub(crate) fn parse(bytes: &[u8], path: &Path) -> Result<TriMesh, MeshError> {
     let mut reader = std::io::Cursor::new(named.as_deref().unwrap_or(bytes));
     let stl = stl_io::read_stl(&mut reader).map_err(|e| file_error(path, format!("STL: {e}")))?;
     let mut raw = RawMesh {
-        vertices: stl
-            .vertices
-            .iter()
-            .map(|v| Point3::new(v[0] as f64, v[1] as f64, v[2] as f64))
-            .collect(),
+        vertices: stl.vertices.iter().map(|v| Point3::new(v[0] as f64, v[1] as f64, v[2] as f64)).collect(),
         ..RawMesh::default()
     };
     for (f, face) in stl.faces.iter().enumerate() {

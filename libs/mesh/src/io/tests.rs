@@ -23,28 +23,14 @@ pub(super) fn sample_mesh() -> TriMesh {
         BoundaryTag::Attached,
         BoundaryTag::Interior,
     ];
-    m.set_point_array(DataArray::new("uv", 2, (0..10).map(|i| i as f64 * 0.1).collect()))
-        .unwrap();
-    m.set_point_array(DataArray::new(
-        "thickness mm",
-        1,
-        vec![0.5, 0.25, 1.0 / 7.0, 2.0, 1e-12],
-    ))
-    .unwrap();
-    m.set_cell_array(DataArray::new(
-        "strain",
-        9,
-        (0..27).map(|i| (i as f64).sqrt() - 2.0).collect(),
-    ))
-    .unwrap();
+    m.set_point_array(DataArray::new("uv", 2, (0..10).map(|i| i as f64 * 0.1).collect())).unwrap();
+    m.set_point_array(DataArray::new("thickness mm", 1, vec![0.5, 0.25, 1.0 / 7.0, 2.0, 1e-12])).unwrap();
+    m.set_cell_array(DataArray::new("strain", 9, (0..27).map(|i| (i as f64).sqrt() - 2.0).collect())).unwrap();
     m
 }
 
 fn bits(m: &TriMesh) -> Vec<u64> {
-    m.vertices
-        .iter()
-        .flat_map(|p| [p.x.to_bits(), p.y.to_bits(), p.z.to_bits()])
-        .collect()
+    m.vertices.iter().flat_map(|p| [p.x.to_bits(), p.y.to_bits(), p.z.to_bits()]).collect()
 }
 
 #[test]
@@ -76,8 +62,7 @@ fn write_then_read_is_the_identity_in_every_format() {
 fn nan_in_a_data_array_survives_and_auto_format_follows_the_extension() {
     let dir = tempfile::tempdir().unwrap();
     let mut m = sample_mesh();
-    m.set_cell_array(DataArray::new("maybe", 1, vec![f64::NAN, 1.0, f64::INFINITY]))
-        .unwrap();
+    m.set_cell_array(DataArray::new("maybe", 1, vec![f64::NAN, 1.0, f64::INFINITY])).unwrap();
     for name in ["m.vtk", "m.vtp"] {
         let path = dir.path().join(name);
         write_mesh_auto(&path, &m).unwrap();
@@ -114,34 +99,19 @@ fn hand_written_ply_ascii() {
     assert_eq!(m.leaflet, vec![2, 2, 3]);
     assert_eq!(
         m.boundary,
-        vec![
-            BoundaryTag::Attached,
-            BoundaryTag::Attached,
-            BoundaryTag::FreeEdge,
-            BoundaryTag::Interior
-        ]
+        vec![BoundaryTag::Attached, BoundaryTag::Attached, BoundaryTag::FreeEdge, BoundaryTag::Interior]
     );
-    assert_eq!(
-        m.point_array("temperature").unwrap().values,
-        vec![36.6, 37.0, 38.0, 39.5]
-    );
+    assert_eq!(m.point_array("temperature").unwrap().values, vec![36.6, 37.0, 38.0, 39.5]);
 }
 
 pub(super) fn binary_ply(big: bool) -> Vec<u8> {
-    let fmt = if big {
-        "binary_big_endian"
-    } else {
-        "binary_little_endian"
-    };
+    let fmt = if big { "binary_big_endian" } else { "binary_little_endian" };
     let mut b = format!("ply\nformat {fmt} 1.0\n{PLY_HEADER}").into_bytes();
     let f32b = |x: f32| if big { x.to_be_bytes() } else { x.to_le_bytes() };
     let f64b = |x: f64| if big { x.to_be_bytes() } else { x.to_le_bytes() };
     let i32b = |x: i32| if big { x.to_be_bytes() } else { x.to_le_bytes() };
     let u16b = |x: u16| if big { x.to_be_bytes() } else { x.to_le_bytes() };
-    for (i, v) in [[0f32, 0., 0.], [1., 0., 0.], [1., 1., 0.], [0., 1., 0.25]]
-        .iter()
-        .enumerate()
-    {
+    for (i, v) in [[0f32, 0., 0.], [1., 0., 0.], [1., 1., 0.], [0., 1., 0.25]].iter().enumerate() {
         v.iter().for_each(|&x| b.extend_from_slice(&f32b(x)));
         b.push((i % 3) as u8);
         b.extend_from_slice(&f64b(i as f64 + 0.5));
@@ -174,29 +144,20 @@ fn ply_errors() {
     truncated.truncate(truncated.len() - 3);
     let e = ply::parse(&truncated, path).unwrap_err().to_string();
     assert!(e.contains("t.ply") && e.contains("truncated"), "{e}");
-    let huge = format!(
-        "ply\nformat binary_little_endian 1.0\n{}",
-        PLY_HEADER.replace("vertex 4", "vertex 4000000000000")
-    );
+    let huge =
+        format!("ply\nformat binary_little_endian 1.0\n{}", PLY_HEADER.replace("vertex 4", "vertex 4000000000000"));
     let e = ply::parse(huge.as_bytes(), path).unwrap_err().to_string();
     assert!(e.contains("header promises"), "{e}");
-    let e = ply::parse(
-        b"ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nend_header\n1\n",
-        path,
-    )
-    .unwrap_err()
-    .to_string();
-    assert!(e.contains("x, y and z"), "{e}");
-    let e = ply::parse(
-        b"ply\nformat ascii 1.0\nelement vertex 1\nproperty quaternion x\nend_header\n",
-        path,
-    )
-    .unwrap_err()
-    .to_string();
-    assert!(e.contains("line 4") && e.contains("quaternion"), "{e}");
-    let e = ply::parse(b"ply\nformat ascii 1.0\nelement vertex 99999999999999999999999\n", path)
+    let e = ply::parse(b"ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nend_header\n1\n", path)
         .unwrap_err()
         .to_string();
+    assert!(e.contains("x, y and z"), "{e}");
+    let e = ply::parse(b"ply\nformat ascii 1.0\nelement vertex 1\nproperty quaternion x\nend_header\n", path)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("line 4") && e.contains("quaternion"), "{e}");
+    let e =
+        ply::parse(b"ply\nformat ascii 1.0\nelement vertex 99999999999999999999999\n", path).unwrap_err().to_string();
     assert!(e.contains("is not a count"), "{e}");
 }
 
@@ -229,13 +190,8 @@ endsolid two
     assert_eq!((m.vertices.len(), m.triangles.len(), m.total_area()), (4, 2, 1.0));
     let mut b = vec![0u8; 80];
     b.extend_from_slice(&2u32.to_le_bytes());
-    for tri in [
-        [[0f32, 0., 0.], [2., 0., 0.], [0., 2., 0.]],
-        [[2., 0., 0.], [2., 2., 0.], [0., 2., 0.]],
-    ] {
-        [0f32, 0., 1.]
-            .iter()
-            .for_each(|x| b.extend_from_slice(&x.to_le_bytes()));
+    for tri in [[[0f32, 0., 0.], [2., 0., 0.], [0., 2., 0.]], [[2., 0., 0.], [2., 2., 0.], [0., 2., 0.]]] {
+        [0f32, 0., 1.].iter().for_each(|x| b.extend_from_slice(&x.to_le_bytes()));
         tri.iter().flatten().for_each(|x| b.extend_from_slice(&x.to_le_bytes()));
         b.extend_from_slice(&[0, 0]);
     }
@@ -243,10 +199,7 @@ endsolid two
     assert_eq!((m.vertices.len(), m.triangles.len()), (4, 2));
     assert_eq!(m.total_area(), 4.0);
     b.truncate(b.len() - 10);
-    assert!(stl::parse(&b, Path::new("t.stl"))
-        .unwrap_err()
-        .to_string()
-        .contains("t.stl"));
+    assert!(stl::parse(&b, Path::new("t.stl")).unwrap_err().to_string().contains("t.stl"));
 }
 
 #[test]
@@ -271,9 +224,7 @@ l 5 6
     assert_eq!(m.triangles.len(), 3);
     assert_eq!(m.total_area(), 1.5);
     assert_eq!(m.leaflet, vec![1, 1, 1]);
-    let e = obj::parse(b"v 0 0 0\nv 1 0 0\nf 1 2 3\n", Path::new("t.obj"))
-        .unwrap_err()
-        .to_string();
+    let e = obj::parse(b"v 0 0 0\nv 1 0 0\nf 1 2 3\n", Path::new("t.obj")).unwrap_err().to_string();
     assert!(e.contains("t.obj"), "{e}");
 }
 
@@ -285,10 +236,7 @@ fn read_mesh_dispatches_by_extension_and_reports_missing_files() {
     assert_eq!(read_mesh(&path).unwrap().triangles.len(), 3);
     let e = read_mesh(dir.path().join("x.off")).unwrap_err().to_string();
     assert!(e.contains("unknown mesh extension '.off'"), "{e}");
-    assert!(matches!(
-        read_mesh(dir.path().join("missing.vtk")),
-        Err(crate::MeshError::Io { .. })
-    ));
+    assert!(matches!(read_mesh(dir.path().join("missing.vtk")), Err(crate::MeshError::Io { .. })));
 }
 
 /// Truncations and byte flips of valid files of every format: each read returns Ok or
@@ -305,11 +253,7 @@ fn damaged_files_give_errors_not_panics() {
         ("vtp", vtp_write::serialise(&m, false), vtp_read::parse),
         ("vtp", vtp_write::serialise(&m, true), vtp_read::parse),
         ("ply", binary_ply(false), ply::parse),
-        (
-            "obj",
-            b"v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nf 1 2 3 4\nf 1/1/1 2/2/2 3/3/3\n".to_vec(),
-            obj::parse,
-        ),
+        ("obj", b"v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nf 1 2 3 4\nf 1/1/1 2/2/2 3/3/3\n".to_vec(), obj::parse),
     ];
     let mut stl = vec![0u8; 80];
     stl.extend_from_slice(&1u32.to_le_bytes());

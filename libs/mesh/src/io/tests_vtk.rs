@@ -47,10 +47,7 @@ fn hand_written_vtk_ascii_with_a_quad_lines_scalars_vectors_and_field() {
     assert_eq!(m.triangles, vec![[0, 1, 2], [0, 2, 3], [1, 4, 2]]);
     // Cell data cover the line first: polygons take items 1 and 2.
     assert_eq!(m.leaflet, vec![2, 2, 3]);
-    assert_eq!(
-        m.cell_array("pressure").unwrap().values,
-        vec![3.5, 4.5, 3.5, 4.5, 5.5, 6.5]
-    );
+    assert_eq!(m.cell_array("pressure").unwrap().values, vec![3.5, 4.5, 3.5, 4.5, 5.5, 6.5]);
     assert_eq!(m.boundary[0], BoundaryTag::Attached);
     assert_eq!(m.boundary[2], BoundaryTag::FreeEdge);
     assert_eq!(m.boundary[4], BoundaryTag::Interior);
@@ -145,10 +142,7 @@ fn vtk_error(text: &[u8]) -> String {
 fn vtk_errors_name_the_file_line_and_expectation() {
     let truncated = b"# vtk DataFile Version 4.2\nx\nBINARY\nDATASET POLYDATA\nPOINTS 1000000000000 double\n\0\0\0\0";
     let e = vtk_error(truncated);
-    assert!(
-        e.contains("test.vtk") && e.contains("line 6") && e.contains("truncated"),
-        "{e}"
-    );
+    assert!(e.contains("test.vtk") && e.contains("line 6") && e.contains("truncated"), "{e}");
     let e = vtk_error(VTK_ASCII.replace("3 1 4 2", "3 1 9 2").as_bytes());
     assert!(e.contains("refers to point 9") && e.contains("5 points"), "{e}");
     let e = vtk_error(VTK_ASCII.replace("POLYGONS 2 9", "POLYGONS 3 9").as_bytes());
@@ -162,10 +156,7 @@ fn vtk_errors_name_the_file_line_and_expectation() {
     let e = vtk_error(VTK_ASCII.replace("1 1 2 2 0", "1 1 2 7 0").as_bytes());
     assert!(e.contains("'boundary'") && e.contains("0..=2"), "{e}");
     let e = vtk_error(VTK_ASCII.replace("CELL_DATA 3", "CELL_DATA 4").as_bytes());
-    assert!(
-        e.contains("line 17") && e.contains("value 3 is 'FIELD', expected a number"),
-        "{e}"
-    );
+    assert!(e.contains("line 17") && e.contains("value 3 is 'FIELD', expected a number"), "{e}");
     let e = vtk_error(b"# vtk DataFile Version 4.2\nx\nASCII\nDATASET STRUCTURED_POINTS\n");
     assert!(e.contains("expected POLYDATA or UNSTRUCTURED_GRID"), "{e}");
     let tet =
@@ -217,10 +208,7 @@ fn hand_written_vtp_ascii_with_a_vert_and_a_quad() {
 fn vtp_binary_with_uint32_headers_encoded_separately_and_big_endian() {
     use base64::Engine;
     let enc = |b: &[u8]| base64::engine::general_purpose::STANDARD.encode(b);
-    let points: Vec<u8> = [0f64, 0., 0., 2., 0., 0., 0., 2., 0.]
-        .iter()
-        .flat_map(|x| x.to_be_bytes())
-        .collect();
+    let points: Vec<u8> = [0f64, 0., 0., 2., 0., 0., 0., 2., 0.].iter().flat_map(|x| x.to_be_bytes()).collect();
     let conn: Vec<u8> = [0i32, 1, 2].iter().flat_map(|x| x.to_be_bytes()).collect();
     let offs: Vec<u8> = 3i32.to_be_bytes().to_vec();
     let block = |data: &[u8]| format!("{}{}", enc(&(data.len() as u32).to_be_bytes()), enc(data));
@@ -245,10 +233,7 @@ fn vtp_binary_with_uint32_headers_encoded_separately_and_big_endian() {
 fn vtp_appended_raw_zlib_and_appended_base64() {
     use base64::Engine;
     use std::io::Write;
-    let points: Vec<u8> = [0f32, 0., 0., 3., 0., 0., 0., 2., 0.]
-        .iter()
-        .flat_map(|x| x.to_le_bytes())
-        .collect();
+    let points: Vec<u8> = [0f32, 0., 0., 3., 0., 0., 0., 2., 0.].iter().flat_map(|x| x.to_le_bytes()).collect();
     let conn: Vec<u8> = [0i64, 1, 2].iter().flat_map(|x| x.to_le_bytes()).collect();
     let offs: Vec<u8> = 3i64.to_le_bytes().to_vec();
     let leaf: Vec<u8> = 6i32.to_le_bytes().to_vec();
@@ -288,23 +273,15 @@ fn vtp_appended_raw_zlib_and_appended_base64() {
     file.extend_from_slice(b"\n</AppendedData>\n</VTKFile>\n");
     let m = vtp_read::parse(&file, Path::new("z.vtp")).unwrap();
     assert_eq!(m.vertices[1], Point3::new(3.0, 0.0, 0.0));
-    assert_eq!(
-        (m.triangles.clone(), m.leaflet.clone(), m.total_area()),
-        (vec![[0, 1, 2]], vec![6], 3.0)
-    );
+    assert_eq!((m.triangles.clone(), m.leaflet.clone(), m.total_area()), (vec![[0, 1, 2]], vec![6], 3.0));
     // A truncated compressed block is an error, not a panic.
     for (cut, expected) in [
         (offsets[0] + 35, "truncated"),
         (offsets[0] + 20, "header runs past the end"),
         (offsets[0] + 5, "shorter than its header"),
     ] {
-        let e = vtp_read::parse(&file[..start + cut], Path::new("z.vtp"))
-            .unwrap_err()
-            .to_string();
-        assert!(
-            e.contains("z.vtp") && e.contains("line 5") && e.contains(expected),
-            "{e}"
-        );
+        let e = vtp_read::parse(&file[..start + cut], Path::new("z.vtp")).unwrap_err().to_string();
+        assert!(e.contains("z.vtp") && e.contains("line 5") && e.contains(expected), "{e}");
     }
 
     // Base64, uncompressed: each array one stream of header + data, offsets in characters.
@@ -329,37 +306,20 @@ fn vtp_errors() {
     let e = vtp_read::parse(b"<VTKFile type=\"PolyData\"><PolyData><Piece NumberOfPoints=\"1\"><Points><DataArray type=\"Float32\" NumberOfComponents=\"3\" format=\"appended\" offset=\"0\"/></Points></Piece></PolyData><AppendedData encoding=\"raw\">_\x40\0\0\0xx</AppendedData></VTKFile>", path)
         .unwrap_err()
         .to_string();
-    assert!(
-        e.contains("t.vtp") && e.contains("header says 64 bytes, only 2 are left"),
-        "{e}"
-    );
-    let e = vtp_read::parse(
-        VTP_ASCII
-            .replace("0 1 2 3</DataArray>", "0 1 2 8</DataArray>")
-            .as_bytes(),
-        path,
-    )
-    .unwrap_err()
-    .to_string();
-    assert!(e.contains("refers to point 8"), "{e}");
-    let e = vtp_read::parse(
-        VTP_ASCII
-            .replace(" 1 1 0 0 1 0</DataArray>", " 1 1 0</DataArray>")
-            .as_bytes(),
-        path,
-    )
-    .unwrap_err()
-    .to_string();
-    assert!(e.contains("line 13") && e.contains("expected 4 × 3"), "{e}");
-    let e = vtp_read::parse(VTP_ASCII.replace("</Piece>", "").as_bytes(), path)
+    assert!(e.contains("t.vtp") && e.contains("header says 64 bytes, only 2 are left"), "{e}");
+    let e = vtp_read::parse(VTP_ASCII.replace("0 1 2 3</DataArray>", "0 1 2 8</DataArray>").as_bytes(), path)
         .unwrap_err()
         .to_string();
+    assert!(e.contains("refers to point 8"), "{e}");
+    let e = vtp_read::parse(VTP_ASCII.replace(" 1 1 0 0 1 0</DataArray>", " 1 1 0</DataArray>").as_bytes(), path)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("line 13") && e.contains("expected 4 × 3"), "{e}");
+    let e = vtp_read::parse(VTP_ASCII.replace("</Piece>", "").as_bytes(), path).unwrap_err().to_string();
     assert!(e.contains("XML") || e.contains("truncated"), "{e}");
     // A compressor on an ascii file does not matter; an unsupported one on binary data does.
     assert!(vtp_read::parse(
-        VTP_ASCII
-            .replace("byte_order", "compressor=\"vtkZLibDataCompressor\" byte_order")
-            .as_bytes(),
+        VTP_ASCII.replace("byte_order", "compressor=\"vtkZLibDataCompressor\" byte_order").as_bytes(),
         path
     )
     .is_ok());

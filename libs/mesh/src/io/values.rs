@@ -107,10 +107,7 @@ impl Scalar {
 
     /// Decodes a whole buffer (its length a multiple of the size).
     pub fn decode_all(self, bytes: &[u8], big_endian: bool) -> Vec<f64> {
-        bytes
-            .chunks_exact(self.size())
-            .map(|c| self.decode(c, big_endian))
-            .collect()
+        bytes.chunks_exact(self.size()).map(|c| self.decode(c, big_endian)).collect()
     }
 }
 

@@ -45,17 +45,10 @@ struct Reader<'a> {
 pub(crate) fn parse(bytes: &[u8], path: &Path) -> Result<TriMesh, MeshError> {
     let mut c = Cursor::new(bytes, path, "VTK");
     let first = c.rest_of_line();
-    let version = first.strip_prefix("# vtk DataFile Version").ok_or_else(|| {
-        c.error(format!(
-            "expected '# vtk DataFile Version x.y' as the first line, found '{first}'"
-        ))
-    })?;
-    let version_major = version
-        .trim()
-        .split('.')
-        .next()
-        .and_then(|v| v.parse::<u32>().ok())
-        .unwrap_or(3);
+    let version = first
+        .strip_prefix("# vtk DataFile Version")
+        .ok_or_else(|| c.error(format!("expected '# vtk DataFile Version x.y' as the first line, found '{first}'")))?;
+    let version_major = version.trim().split('.').next().and_then(|v| v.parse::<u32>().ok()).unwrap_or(3);
     let _title = c.rest_of_line();
     let binary = match c.expect_token("ASCII or BINARY")?.to_ascii_uppercase().as_str() {
         "ASCII" => false,
@@ -68,9 +61,7 @@ pub(crate) fn parse(bytes: &[u8], path: &Path) -> Result<TriMesh, MeshError> {
     }
     let kind = c.expect_token("a dataset type")?.to_ascii_uppercase();
     if kind != "POLYDATA" && kind != "UNSTRUCTURED_GRID" {
-        return Err(c.error(format!(
-            "dataset type is {kind}, expected POLYDATA or UNSTRUCTURED_GRID"
-        )));
+        return Err(c.error(format!("dataset type is {kind}, expected POLYDATA or UNSTRUCTURED_GRID")));
     }
     c.rest_of_line();
     let mut r = Reader {
@@ -96,21 +87,14 @@ impl<'a> Reader<'a> {
     }
 
     fn arg<T: std::str::FromStr>(&self, args: &[&str], i: usize, keyword: &str, what: &str) -> Result<T, MeshError> {
-        let a = args
-            .get(i)
-            .ok_or_else(|| self.c.error(format!("{keyword}: missing {what}")))?;
-        a.parse::<T>()
-            .map_err(|_| self.c.error(format!("{keyword}: expected {what}, found '{a}'")))
+        let a = args.get(i).ok_or_else(|| self.c.error(format!("{keyword}: missing {what}")))?;
+        a.parse::<T>().map_err(|_| self.c.error(format!("{keyword}: expected {what}, found '{a}'")))
     }
 
     fn scalar(&self, args: &[&str], i: usize, keyword: &str) -> Result<Scalar, MeshError> {
-        let name = args
-            .get(i)
-            .ok_or_else(|| self.c.error(format!("{keyword}: missing the data type")))?;
-        Scalar::from_vtk_legacy(name).ok_or_else(|| {
-            self.c
-                .error(format!("{keyword}: unknown or unsupported data type '{name}'"))
-        })
+        let name = args.get(i).ok_or_else(|| self.c.error(format!("{keyword}: missing the data type")))?;
+        Scalar::from_vtk_legacy(name)
+            .ok_or_else(|| self.c.error(format!("{keyword}: unknown or unsupported data type '{name}'")))
     }
 
     fn values(&mut self, n: usize, ty: Scalar, what: &str) -> Result<Vec<f64>, MeshError> {
@@ -134,11 +118,7 @@ impl<'a> Reader<'a> {
             "POINT_DATA" | "CELL_DATA" => {
                 let args = self.args();
                 let n: usize = self.arg(&args, 0, kw, "a count")?;
-                self.target = if kw == "POINT_DATA" {
-                    Target::Points(n)
-                } else {
-                    Target::Cells(n)
-                };
+                self.target = if kw == "POINT_DATA" { Target::Points(n) } else { Target::Cells(n) };
                 Ok(())
             }
             "SCALARS" => self.scalars(),
@@ -169,9 +149,7 @@ impl<'a> Reader<'a> {
             "LOOKUP_TABLE" => {
                 let args = self.args();
                 let size: usize = self.arg(&args, 1, kw, "a table size")?;
-                let n = size
-                    .checked_mul(4)
-                    .ok_or_else(|| self.c.error("LOOKUP_TABLE: size too large"))?;
+                let n = size.checked_mul(4).ok_or_else(|| self.c.error("LOOKUP_TABLE: size too large"))?;
                 let ty = if self.binary { Scalar::U8 } else { Scalar::F32 };
                 self.values(n, ty, "LOOKUP_TABLE").map(|_| ())
             }
@@ -192,9 +170,7 @@ impl<'a> Reader<'a> {
         let args = self.args();
         let n: usize = self.arg(&args, 0, "POINTS", "a point count")?;
         let ty = self.scalar(&args, 1, "POINTS")?;
-        let n3 = n
-            .checked_mul(3)
-            .ok_or_else(|| self.c.error("POINTS: count too large"))?;
+        let n3 = n.checked_mul(3).ok_or_else(|| self.c.error("POINTS: count too large"))?;
         let v = self.values(n3, ty, "POINTS")?;
         self.vertices = Some(v.chunks_exact(3).map(|p| Point3::new(p[0], p[1], p[2])).collect());
         Ok(())
@@ -204,11 +180,7 @@ impl<'a> Reader<'a> {
         let args = self.args();
         let a: usize = self.arg(&args, 0, kw, "a cell count")?;
         let b: usize = self.arg(&args, 1, kw, "a size")?;
-        let lists = if self.version_major >= 5 {
-            self.cells_offsets(a, b, kw)?
-        } else {
-            self.cells_legacy(a, b, kw)?
-        };
+        let lists = if self.version_major >= 5 { self.cells_offsets(a, b, kw)? } else { self.cells_legacy(a, b, kw)? };
         match slot {
             0 | 1 => self.sections.counts[slot] = lists.len(),
             2 => self.sections.polys = lists,
@@ -224,10 +196,9 @@ impl<'a> Reader<'a> {
         let mut lists = Vec::new();
         let mut i = 0;
         while i < raw.len() {
-            let k = to_index(raw[i]).ok_or_else(|| {
-                self.c
-                    .error(format!("{kw}: cell {} has vertex count {}", lists.len(), raw[i]))
-            })? as usize;
+            let k = to_index(raw[i])
+                .ok_or_else(|| self.c.error(format!("{kw}: cell {} has vertex count {}", lists.len(), raw[i])))?
+                as usize;
             if i + 1 + k > raw.len() {
                 return Err(self.c.error(format!(
                     "{kw}: cell {} needs {k} vertices but the section holds only {} more values (size {size})",
@@ -239,9 +210,7 @@ impl<'a> Reader<'a> {
             i += 1 + k;
         }
         if lists.len() != n {
-            return Err(self
-                .c
-                .error(format!("{kw}: header says {n} cells, the data hold {}", lists.len())));
+            return Err(self.c.error(format!("{kw}: header says {n} cells, the data hold {}", lists.len())));
         }
         Ok(lists)
     }
@@ -288,11 +257,7 @@ impl<'a> Reader<'a> {
     fn scalars(&mut self) -> Result<(), MeshError> {
         let args = self.args();
         let ty = self.scalar(&args, 1, "SCALARS")?;
-        let comps = if args.len() > 2 {
-            self.arg(&args, 2, "SCALARS", "a component count")?
-        } else {
-            1
-        };
+        let comps = if args.len() > 2 { self.arg(&args, 2, "SCALARS", "a component count")? } else { 1 };
         if self.c.peek_keyword("LOOKUP_TABLE") {
             self.c.rest_of_line();
         }
@@ -315,21 +280,13 @@ impl<'a> Reader<'a> {
         scale: f64,
     ) -> Result<(), MeshError> {
         let name = name.ok_or_else(|| self.c.error(format!("{kw}: missing the array name")))?;
-        let n = self
-            .items()
-            .ok_or_else(|| self.c.error(format!("{kw} before POINT_DATA or CELL_DATA")))?;
+        let n = self.items().ok_or_else(|| self.c.error(format!("{kw} before POINT_DATA or CELL_DATA")))?;
         if comps == 0 {
             return Err(self.c.error(format!("{kw} '{name}': zero components")));
         }
-        let total = n
-            .checked_mul(comps)
-            .ok_or_else(|| self.c.error(format!("{kw}: count too large")))?;
+        let total = n.checked_mul(comps).ok_or_else(|| self.c.error(format!("{kw}: count too large")))?;
         let values = self.values(total, ty, &format!("{kw} '{name}'"))?;
-        self.push_array(DataArray::new(
-            decode_name(name),
-            comps,
-            values.into_iter().map(|v| v * scale).collect(),
-        ));
+        self.push_array(DataArray::new(decode_name(name), comps, values.into_iter().map(|v| v * scale).collect()));
         Ok(())
     }
 
@@ -357,17 +314,13 @@ impl<'a> Reader<'a> {
             let ty = self.scalar(&args, 2, "FIELD array")?;
             if let Some(n) = self.items() {
                 if tuples != n {
-                    return Err(self
-                        .c
-                        .error(format!("FIELD array '{name}' has {tuples} tuples, expected {n}")));
+                    return Err(self.c.error(format!("FIELD array '{name}' has {tuples} tuples, expected {n}")));
                 }
             }
             if comps == 0 {
                 return Err(self.c.error(format!("FIELD array '{name}': zero components")));
             }
-            let total = tuples
-                .checked_mul(comps)
-                .ok_or_else(|| self.c.error("FIELD array: count too large"))?;
+            let total = tuples.checked_mul(comps).ok_or_else(|| self.c.error("FIELD array: count too large"))?;
             let values = self.values(total, ty, &format!("FIELD array '{name}'"))?;
             self.push_array(DataArray::new(decode_name(name), comps, values));
         }
@@ -375,28 +328,15 @@ impl<'a> Reader<'a> {
     }
 
     fn finish(self, path: &Path) -> Result<TriMesh, MeshError> {
-        let vertices = self
-            .vertices
-            .ok_or_else(|| super::file_error(path, "VTK: no POINTS section"))?;
-        let (faces, total) = if self.unstructured {
-            grid_faces(self.sections, path)?
-        } else {
-            poly_faces(self.sections)
-        };
-        let mut raw = RawMesh {
-            vertices,
-            point_arrays: self.point_arrays,
-            ..RawMesh::default()
-        };
+        let vertices = self.vertices.ok_or_else(|| super::file_error(path, "VTK: no POINTS section"))?;
+        let (faces, total) =
+            if self.unstructured { grid_faces(self.sections, path)? } else { poly_faces(self.sections) };
+        let mut raw = RawMesh { vertices, point_arrays: self.point_arrays, ..RawMesh::default() };
         for a in self.cell_arrays {
             if a.values.len() != total * a.components {
                 return Err(super::file_error(
                     path,
-                    format!(
-                        "VTK: cell array '{}' has {} tuples, but the file has {total} cells",
-                        a.name,
-                        a.items()
-                    ),
+                    format!("VTK: cell array '{}' has {} tuples, but the file has {total} cells", a.name, a.items()),
                 ));
             }
             let mut values = Vec::with_capacity(faces.len() * a.components);
@@ -419,24 +359,14 @@ fn poly_faces(s: Sections) -> (Vec<Face>, usize) {
     let skip = s.counts[0] + s.counts[1];
     let npolys = s.polys.len();
     let total = skip + npolys + s.strips.len();
-    let polys = s
-        .polys
-        .into_iter()
-        .enumerate()
-        .map(|(i, p)| (FaceKind::Polygon, p, skip + i));
-    let strips = s
-        .strips
-        .into_iter()
-        .enumerate()
-        .map(|(i, p)| (FaceKind::Strip, p, skip + npolys + i));
+    let polys = s.polys.into_iter().enumerate().map(|(i, p)| (FaceKind::Polygon, p, skip + i));
+    let strips = s.strips.into_iter().enumerate().map(|(i, p)| (FaceKind::Strip, p, skip + npolys + i));
     (polys.chain(strips).collect(), total)
 }
 
 /// Surface cells of an unstructured grid by VTK cell type.
 fn grid_faces(s: Sections, path: &Path) -> Result<(Vec<Face>, usize), MeshError> {
-    let types = s
-        .grid_types
-        .ok_or_else(|| super::file_error(path, "VTK: UNSTRUCTURED_GRID without CELL_TYPES"))?;
+    let types = s.grid_types.ok_or_else(|| super::file_error(path, "VTK: UNSTRUCTURED_GRID without CELL_TYPES"))?;
     if types.len() != s.grid_cells.len() {
         return Err(super::file_error(
             path,

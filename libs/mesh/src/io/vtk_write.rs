@@ -16,18 +16,11 @@ pub(crate) fn serialise(mesh: &TriMesh, binary: bool, grid: bool) -> Vec<u8> {
     let nv = mesh.vertices.len();
     let nt = mesh.triangles.len();
     let dataset = if grid { "UNSTRUCTURED_GRID" } else { "POLYDATA" };
-    let _ = write!(
-        out,
-        "# vtk DataFile Version 4.2\nvalvetrack mesh\n{mode}\nDATASET {dataset}\nPOINTS {nv} double\n"
-    );
+    let _ = write!(out, "# vtk DataFile Version 4.2\nvalvetrack mesh\n{mode}\nDATASET {dataset}\nPOINTS {nv} double\n");
     let coords: Vec<f64> = mesh.vertices.iter().flat_map(|p| [p.x, p.y, p.z]).collect();
     put_doubles(&mut out, &coords, 3, binary);
     let _ = writeln!(out, "{} {nt} {}", if grid { "CELLS" } else { "POLYGONS" }, 4 * nt);
-    let conn: Vec<i64> = mesh
-        .triangles
-        .iter()
-        .flat_map(|t| [3, t[0] as i64, t[1] as i64, t[2] as i64])
-        .collect();
+    let conn: Vec<i64> = mesh.triangles.iter().flat_map(|t| [3, t[0] as i64, t[1] as i64, t[2] as i64]).collect();
     put_ints(&mut out, &conn, 4, binary);
     if grid {
         const VTK_TRIANGLE: i64 = 5;

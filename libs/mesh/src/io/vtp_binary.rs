@@ -28,28 +28,15 @@ pub(super) fn decode_appended(ctx: &Ctx, a: &Node, ty: Scalar) -> Result<Vec<f64
         .and_then(|o| o.trim().parse().ok())
         .ok_or_else(|| ctx.err(a.line, "appended DataArray without a valid offset"))?;
     let data = app.data.get(offset..).ok_or_else(|| {
-        ctx.err(
-            a.line,
-            format!("offset {offset} is beyond the appended data ({} bytes)", app.data.len()),
-        )
+        ctx.err(a.line, format!("offset {offset} is beyond the appended data ({} bytes)", app.data.len()))
     })?;
-    let payload = if app.base64 {
-        block_from_base64(ctx, a.line, data)?
-    } else {
-        block_from_raw(ctx, a.line, data)?
-    };
+    let payload = if app.base64 { block_from_base64(ctx, a.line, data)? } else { block_from_raw(ctx, a.line, data)? };
     typed(ctx, a.line, &payload, ty)
 }
 
 fn typed(ctx: &Ctx, line: usize, payload: &[u8], ty: Scalar) -> Result<Vec<f64>, MeshError> {
     if !payload.len().is_multiple_of(ty.size()) {
-        return Err(ctx.err(
-            line,
-            format!(
-                "{} bytes of data are not a whole number of {ty:?} values",
-                payload.len()
-            ),
-        ));
+        return Err(ctx.err(line, format!("{} bytes of data are not a whole number of {ty:?} values", payload.len())));
     }
     Ok(ty.decode_all(payload, ctx.big_endian))
 }
@@ -58,10 +45,9 @@ fn zlib(ctx: &Ctx, line: usize) -> Result<bool, MeshError> {
     match ctx.compressor.as_deref() {
         None => Ok(false),
         Some("vtkZLibDataCompressor") => Ok(true),
-        Some(other) => Err(ctx.err(
-            line,
-            format!("compressor {other} is not supported (only vtkZLibDataCompressor or none)"),
-        )),
+        Some(other) => {
+            Err(ctx.err(line, format!("compressor {other} is not supported (only vtkZLibDataCompressor or none)")))
+        }
     }
 }
 
@@ -74,13 +60,7 @@ fn b64_decode(ctx: &Ctx, line: usize, chars: &[u8]) -> Result<Vec<u8>, MeshError
 /// The first `n` characters of `chars`, or a truncation error.
 fn take<'b>(ctx: &Ctx, line: usize, chars: &'b [u8], n: usize) -> Result<&'b [u8], MeshError> {
     chars.get(..n).ok_or_else(|| {
-        ctx.err(
-            line,
-            format!(
-                "binary data end after {} of {n} expected base64 characters (truncated?)",
-                chars.len()
-            ),
-        )
+        ctx.err(line, format!("binary data end after {} of {n} expected base64 characters (truncated?)", chars.len()))
     })
 }
 
@@ -95,9 +75,7 @@ fn block_from_base64(ctx: &Ctx, line: usize, chars: &[u8]) -> Result<Vec<u8>, Me
     if zlib(ctx, line)? {
         let first = b64_decode(ctx, line, take(ctx, line, chars, b64_len(3 * h))?)?;
         let nblocks = header_value(ctx, line, &first, 0)?;
-        let header_bytes = (3 + nblocks)
-            .checked_mul(h)
-            .ok_or_else(|| ctx.err(line, "block count too large"))?;
+        let header_bytes = (3 + nblocks).checked_mul(h).ok_or_else(|| ctx.err(line, "block count too large"))?;
         let header_chars = b64_len(header_bytes);
         let header = b64_decode(ctx, line, take(ctx, line, chars, header_chars)?)?;
         let sizes = compressed_sizes(ctx, line, &header, (chars.len() - header_chars) / 4 * 3 + 3)?;
@@ -138,13 +116,7 @@ fn block_from_raw(ctx: &Ctx, line: usize, bytes: &[u8]) -> Result<Vec<u8>, MeshE
     let n = header_value(ctx, line, bytes, 0)?;
     let end = n.checked_add(h).filter(|&e| e <= bytes.len());
     let end = end.ok_or_else(|| {
-        ctx.err(
-            line,
-            format!(
-                "header says {n} bytes, only {} are left (truncated?)",
-                bytes.len().saturating_sub(h)
-            ),
-        )
+        ctx.err(line, format!("header says {n} bytes, only {} are left (truncated?)", bytes.len().saturating_sub(h)))
     })?;
     Ok(bytes[h..end].to_vec())
 }
@@ -197,10 +169,7 @@ fn inflate(ctx: &Ctx, line: usize, header: &[u8], sizes: &[usize], body: &[u8]) 
         if out.len() - before != expected {
             return Err(ctx.err(
                 line,
-                format!(
-                    "zlib block {i} inflates to {} bytes, header says {expected}",
-                    out.len() - before
-                ),
+                format!("zlib block {i} inflates to {} bytes, header says {expected}", out.len() - before),
             ));
         }
         at += size;
@@ -222,28 +191,13 @@ pub(super) fn split_appended<'a>(bytes: &'a [u8], path: &Path) -> Result<(&'a [u
     } else if open.contains("\"raw\"") {
         false
     } else {
-        return Err(file_error(
-            path,
-            format!("VTP: {open}>: expected encoding=\"raw\" or \"base64\""),
-        ));
+        return Err(file_error(path, format!("VTP: {open}>: expected encoding=\"raw\" or \"base64\"")));
     };
-    let underscore = bytes[open_end..]
-        .iter()
-        .position(|&b| b == b'_')
-        .map(|p| open_end + p + 1);
+    let underscore = bytes[open_end..].iter().position(|&b| b == b'_').map(|p| open_end + p + 1);
     let data_start =
         underscore.ok_or_else(|| file_error(path, "VTP: <AppendedData> lacks the '_' that starts its data"))?;
     let close = b"</AppendedData>";
-    let data_end = bytes
-        .windows(close.len())
-        .rposition(|w| w == close)
-        .filter(|&e| e >= data_start)
-        .unwrap_or(bytes.len());
-    Ok((
-        &bytes[..start],
-        Some(Appended {
-            base64,
-            data: &bytes[data_start..data_end],
-        }),
-    ))
+    let data_end =
+        bytes.windows(close.len()).rposition(|w| w == close).filter(|&e| e >= data_start).unwrap_or(bytes.len());
+    Ok((&bytes[..start], Some(Appended { base64, data: &bytes[data_start..data_end] })))
 }

@@ -67,11 +67,7 @@ pub(crate) fn parse(bytes: &[u8], path: &Path) -> Result<TriMesh, MeshError> {
     if root.name != "VTKFile" || root.attr("type") != Some("PolyData") {
         return Err(file_error(
             path,
-            format!(
-                "VTP: root is <{} type={:?}>, expected <VTKFile type=\"PolyData\">",
-                root.name,
-                root.attr("type")
-            ),
+            format!("VTP: root is <{} type={:?}>, expected <VTKFile type=\"PolyData\">", root.name, root.attr("type")),
         ));
     }
     let ctx = Ctx {
@@ -80,25 +76,15 @@ pub(crate) fn parse(bytes: &[u8], path: &Path) -> Result<TriMesh, MeshError> {
         header: match root.attr("header_type").unwrap_or("UInt32") {
             "UInt32" => Scalar::U32,
             "UInt64" => Scalar::U64,
-            other => {
-                return Err(file_error(
-                    path,
-                    format!("VTP: header_type '{other}', expected UInt32 or UInt64"),
-                ))
-            }
+            other => return Err(file_error(path, format!("VTP: header_type '{other}', expected UInt32 or UInt64"))),
         },
         compressor: root.attr("compressor").map(str::to_string),
         appended,
     };
-    let poly = root
-        .child("PolyData")
-        .ok_or_else(|| ctx.err(root.line, "no <PolyData> element"))?;
+    let poly = root.child("PolyData").ok_or_else(|| ctx.err(root.line, "no <PolyData> element"))?;
     let pieces: Vec<&Node> = poly.children.iter().filter(|c| c.name == "Piece").collect();
     if pieces.len() != 1 {
-        return Err(ctx.err(
-            poly.line,
-            format!("{} <Piece> elements, expected exactly 1", pieces.len()),
-        ));
+        return Err(ctx.err(poly.line, format!("{} <Piece> elements, expected exactly 1", pieces.len())));
     }
     read_piece(&ctx, pieces[0])?.into_trimesh(path, "VTP")
 }
@@ -106,10 +92,7 @@ pub(crate) fn parse(bytes: &[u8], path: &Path) -> Result<TriMesh, MeshError> {
 fn count(ctx: &Ctx, piece: &Node, key: &str) -> Result<usize, MeshError> {
     match piece.attr(key) {
         None => Ok(0),
-        Some(v) => v
-            .trim()
-            .parse()
-            .map_err(|_| ctx.err(piece.line, format!("{key}=\"{v}\", expected a count"))),
+        Some(v) => v.trim().parse().map_err(|_| ctx.err(piece.line, format!("{key}=\"{v}\", expected a count"))),
     }
 }
 
@@ -119,31 +102,19 @@ fn read_piece(ctx: &Ctx, piece: &Node) -> Result<RawMesh, MeshError> {
     let nlines = count(ctx, piece, "NumberOfLines")?;
     let npolys = count(ctx, piece, "NumberOfPolys")?;
     let nstrips = count(ctx, piece, "NumberOfStrips")?;
-    let points = piece
-        .child("Points")
-        .ok_or_else(|| ctx.err(piece.line, "no <Points> element"))?;
-    let pa = points
-        .arrays()
-        .next()
-        .ok_or_else(|| ctx.err(points.line, "<Points> has no DataArray"))?;
+    let points = piece.child("Points").ok_or_else(|| ctx.err(piece.line, "no <Points> element"))?;
+    let pa = points.arrays().next().ok_or_else(|| ctx.err(points.line, "<Points> has no DataArray"))?;
     let (comps, coords) = read_array(ctx, pa)?;
     if comps != 3 || coords.len() != np.saturating_mul(3) {
-        return Err(ctx.err(
-            pa.line,
-            format!(
-                "points: {} values in {comps} components, expected {np} × 3",
-                coords.len()
-            ),
-        ));
+        return Err(
+            ctx.err(pa.line, format!("points: {} values in {comps} components, expected {np} × 3", coords.len()))
+        );
     }
     let mut raw = RawMesh {
         vertices: coords.chunks_exact(3).map(|p| Point3::new(p[0], p[1], p[2])).collect(),
         ..RawMesh::default()
     };
-    for (section, kind, n) in [
-        ("Polys", FaceKind::Polygon, npolys),
-        ("Strips", FaceKind::Strip, nstrips),
-    ] {
+    for (section, kind, n) in [("Polys", FaceKind::Polygon, npolys), ("Strips", FaceKind::Strip, nstrips)] {
         if n == 0 {
             continue;
         }
@@ -154,10 +125,7 @@ fn read_piece(ctx: &Ctx, piece: &Node) -> Result<RawMesh, MeshError> {
             raw.push_face(kind, cell);
         }
     }
-    let ncells = nverts
-        .saturating_add(nlines)
-        .saturating_add(npolys)
-        .saturating_add(nstrips);
+    let ncells = nverts.saturating_add(nlines).saturating_add(npolys).saturating_add(nstrips);
     for (node_name, items, is_cell) in [("PointData", np, false), ("CellData", ncells, true)] {
         let Some(node) = piece.child(node_name) else { continue };
         for a in node.arrays() {
@@ -166,17 +134,13 @@ fn read_piece(ctx: &Ctx, piece: &Node) -> Result<RawMesh, MeshError> {
             if values.len() != items.saturating_mul(comps) {
                 return Err(ctx.err(
                     a.line,
-                    format!(
-                        "{node_name} '{name}': {} values, expected {items} × {comps}",
-                        values.len()
-                    ),
+                    format!("{node_name} '{name}': {} values, expected {items} × {comps}", values.len()),
                 ));
             }
             if is_cell {
                 // Cells are numbered verts, lines, polys, strips; keep polys and strips.
                 let skip = (nverts + nlines) * comps;
-                raw.cell_arrays
-                    .push(DataArray::new(name, comps, values[skip..].to_vec()));
+                raw.cell_arrays.push(DataArray::new(name, comps, values[skip..].to_vec()));
             } else {
                 raw.point_arrays.push(DataArray::new(name, comps, values));
             }
@@ -200,15 +164,9 @@ fn read_cells(ctx: &Ctx, node: &Node, n: usize) -> Result<Vec<Vec<u32>>, MeshErr
     let mut cells = Vec::with_capacity(n);
     let mut start = 0usize;
     for (i, &o) in offsets.iter().enumerate() {
-        let end = to_index(o)
-            .map(|e| e as usize)
-            .filter(|&e| e >= start && e <= conn.len())
-            .ok_or_else(|| {
-                ctx.err(
-                    off_node.line,
-                    format!("offset {i} is {o}, expected a value in {start}..={}", conn.len()),
-                )
-            })?;
+        let end = to_index(o).map(|e| e as usize).filter(|&e| e >= start && e <= conn.len()).ok_or_else(|| {
+            ctx.err(off_node.line, format!("offset {i} is {o}, expected a value in {start}..={}", conn.len()))
+        })?;
         let ids: Result<Vec<u32>, MeshError> = conn[start..end]
             .iter()
             .map(|&v| {
@@ -252,10 +210,7 @@ fn read_array(ctx: &Ctx, a: &Node) -> Result<(usize, Vec<f64>), MeshError> {
 }
 
 fn line_of(text: &str, offset: usize) -> usize {
-    1 + text.as_bytes()[..offset.min(text.len())]
-        .iter()
-        .filter(|&&b| b == b'\n')
-        .count()
+    1 + text.as_bytes()[..offset.min(text.len())].iter().filter(|&&b| b == b'\n').count()
 }
 
 fn element(text: &str, e: &BytesStart, offset: usize, path: &Path) -> Result<Node, MeshError> {
@@ -264,17 +219,10 @@ fn element(text: &str, e: &BytesStart, offset: usize, path: &Path) -> Result<Nod
     for attr in e.attributes() {
         let attr = attr.map_err(|err| file_error(path, format!("VTP line {line}: bad attribute: {err}")))?;
         let key = String::from_utf8_lossy(attr.key.as_ref()).into_owned();
-        let value = attr
-            .unescape_value()
-            .map_err(|err| file_error(path, format!("VTP line {line}: {err}")))?;
+        let value = attr.unescape_value().map_err(|err| file_error(path, format!("VTP line {line}: {err}")))?;
         attrs.push((key, value.into_owned()));
     }
-    Ok(Node {
-        name: String::from_utf8_lossy(e.name().as_ref()).into_owned(),
-        attrs,
-        line,
-        ..Node::default()
-    })
+    Ok(Node { name: String::from_utf8_lossy(e.name().as_ref()).into_owned(), attrs, line, ..Node::default() })
 }
 
 /// The element tree; `open_ok` accepts elements left open at the end (the XML part of
@@ -285,13 +233,7 @@ fn parse_tree(text: &str, path: &Path, open_ok: bool) -> Result<Node, MeshError>
     loop {
         let offset = reader.buffer_position() as usize;
         let event = reader.read_event().map_err(|e| {
-            file_error(
-                path,
-                format!(
-                    "VTP line {}: XML error: {e}",
-                    line_of(text, reader.buffer_position() as usize)
-                ),
-            )
+            file_error(path, format!("VTP line {}: XML error: {e}", line_of(text, reader.buffer_position() as usize)))
         })?;
         match event {
             Event::Start(e) => stack.push(element(text, &e, offset, path)?),
@@ -302,9 +244,8 @@ fn parse_tree(text: &str, path: &Path, open_ok: bool) -> Result<Node, MeshError>
                 }
             }
             Event::Text(t) => {
-                let s = t
-                    .unescape()
-                    .map_err(|e| file_error(path, format!("VTP line {}: {e}", line_of(text, offset))))?;
+                let s =
+                    t.unescape().map_err(|e| file_error(path, format!("VTP line {}: {e}", line_of(text, offset))))?;
                 if let Some(top) = stack.last_mut() {
                     top.text.push_str(&s);
                 }
@@ -316,10 +257,7 @@ fn parse_tree(text: &str, path: &Path, open_ok: bool) -> Result<Node, MeshError>
             }
             Event::End(_) => {
                 if stack.len() < 2 {
-                    return Err(file_error(
-                        path,
-                        format!("VTP line {}: unmatched closing tag", line_of(text, offset)),
-                    ));
+                    return Err(file_error(path, format!("VTP line {}: unmatched closing tag", line_of(text, offset))));
                 }
                 if let Some(node) = stack.pop() {
                     if let Some(top) = stack.last_mut() {
@@ -341,8 +279,5 @@ fn parse_tree(text: &str, path: &Path, open_ok: bool) -> Result<Node, MeshError>
             }
         }
     }
-    stack
-        .pop()
-        .and_then(|doc| doc.children.into_iter().next())
-        .ok_or_else(|| file_error(path, "VTP: no root element"))
+    stack.pop().and_then(|doc| doc.children.into_iter().next()).ok_or_else(|| file_error(path, "VTP: no root element"))
 }

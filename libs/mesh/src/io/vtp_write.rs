@@ -42,11 +42,8 @@ pub(crate) fn serialise(mesh: &TriMesh, binary: bool) -> Vec<u8> {
 fn put_arrays(s: &mut String, section: &str, arrays: &[DataArray], binary: bool) {
     let _ = writeln!(s, "<{section}>");
     for (i, a) in arrays.iter().enumerate() {
-        let values = if i == 0 {
-            Values::I32(a.values.iter().map(|&v| v as i32).collect())
-        } else {
-            Values::F64(&a.values)
-        };
+        let values =
+            if i == 0 { Values::I32(a.values.iter().map(|&v| v as i32).collect()) } else { Values::F64(&a.values) };
         put_array(s, Some(&a.name), a.components, values, binary);
     }
     let _ = writeln!(s, "</{section}>");
@@ -60,10 +57,7 @@ fn put_array(s: &mut String, name: Option<&str>, comps: usize, values: Values, b
     };
     let name_attr = name.map(|n| format!(" Name=\"{}\"", escape(n))).unwrap_or_default();
     let format = if binary { "binary" } else { "ascii" };
-    let _ = writeln!(
-        s,
-        "<DataArray type=\"{ty}\"{name_attr} NumberOfComponents=\"{comps}\" format=\"{format}\">"
-    );
+    let _ = writeln!(s, "<DataArray type=\"{ty}\"{name_attr} NumberOfComponents=\"{comps}\" format=\"{format}\">");
     if binary {
         let mut bytes = Vec::new();
         match &values {
@@ -91,8 +85,5 @@ fn put_array(s: &mut String, name: Option<&str>, comps: usize, values: Values, b
 }
 
 fn escape(name: &str) -> String {
-    name.replace('&', "&amp;")
-        .replace('<', "&lt;")
-        .replace('>', "&gt;")
-        .replace('"', "&quot;")
+    name.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;").replace('"', "&quot;")
 }

@@ -87,7 +87,12 @@ impl CtParams {
 /// of the phantom trajectory over the temporal window, in time order; their tissue
 /// fractions are averaged (motion blur). One anatomy gives a motion-free frame.
 /// Same `seed` → same bits on any number of threads.
-pub fn render_ct(anatomies: &[&dyn Anatomy], grid: &Geometry, params: &CtParams, seed: u64) -> Result<GrayVolume, ImagingError> {
+pub fn render_ct(
+    anatomies: &[&dyn Anatomy],
+    grid: &Geometry,
+    params: &CtParams,
+    seed: u64,
+) -> Result<GrayVolume, ImagingError> {
     params.validate()?;
     let tissue = sample_tissue_mean(anatomies, grid).ok_or(ImagingError::Parameter {
         name: "anatomies",

@@ -65,7 +65,9 @@ fn blood_noise_and_leaflet_levels() {
         .map(|idx| img.data()[idx])
         .collect();
     let (leaflet_mean, _) = mean_sd(&leaflet);
-    eprintln!("CT: blood mean {mean:.1} HU, SD {sd:.1} (target 30), lag-1 correlation {rho:.2}, leaflet {leaflet_mean:.1} HU");
+    eprintln!(
+        "CT: blood mean {mean:.1} HU, SD {sd:.1} (target 30), lag-1 correlation {rho:.2}, leaflet {leaflet_mean:.1} HU"
+    );
     assert!((300.0..=500.0).contains(&mean), "blood mean {mean}");
     assert!((sd / p.noise_sd_hu - 1.0).abs() < 0.15, "noise SD {sd}");
     assert!(rho > 0.3, "lag-1 correlation {rho}");
@@ -101,8 +103,12 @@ fn motion_blur_widens_the_leaflet_by_the_trajectory_variance() {
     let (v_still, v_moving) = (dip_variance(&still, &a, p.blood_hu), dip_variance(&moving, &a, p.blood_hu));
     // Averaging over the shifts convolves the dip with their distribution: variances add.
     let expected = shifts.iter().map(|s| s * s).sum::<f64>() / shifts.len() as f64;
-    eprintln!("CT dip σ: still {:.3} mm, moving {:.3} mm; added variance {:.4} (expected {expected:.4})",
-        v_still.sqrt(), v_moving.sqrt(), v_moving - v_still);
+    eprintln!(
+        "CT dip σ: still {:.3} mm, moving {:.3} mm; added variance {:.4} (expected {expected:.4})",
+        v_still.sqrt(),
+        v_moving.sqrt(),
+        v_moving - v_still
+    );
     assert!(((v_moving - v_still) / expected - 1.0).abs() < 0.1, "added variance {}", v_moving - v_still);
 }
 
@@ -111,7 +117,11 @@ fn deterministic_across_threads_and_seeds() {
     let g = Geometry::new([32, 32, 24], SPACING, [-6.2, -6.2, -5.75]).unwrap();
     let a = anatomy();
     let run = |threads: usize, seed: u64| {
-        rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap().install(|| render_ct(&[&a], &g, &CtParams::pediatric(), seed).unwrap())
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| render_ct(&[&a], &g, &CtParams::pediatric(), seed).unwrap())
     };
     let one = run(1, 4);
     assert_eq!(one.data(), run(4, 4).data());

@@ -34,7 +34,13 @@ pub enum ImagingError {
 }
 
 /// Checks that a parameter is finite and inside `[lo, hi]`.
-pub(crate) fn check_range(name: &'static str, value: f64, lo: f64, hi: f64, expected: &'static str) -> Result<(), ImagingError> {
+pub(crate) fn check_range(
+    name: &'static str,
+    value: f64,
+    lo: f64,
+    hi: f64,
+    expected: &'static str,
+) -> Result<(), ImagingError> {
     if value.is_finite() && value >= lo && value <= hi {
         Ok(())
     } else {

@@ -190,7 +190,12 @@ impl TeeParams {
 
 /// A TEE-like image, 0..255 integers (store as uint8), zero outside the sector.
 /// Same `seed` → same bits on any number of threads.
-pub fn render_tee(anatomy: &dyn Anatomy, grid: &Geometry, params: &TeeParams, seed: u64) -> Result<GrayVolume, ImagingError> {
+pub fn render_tee(
+    anatomy: &dyn Anatomy,
+    grid: &Geometry,
+    params: &TeeParams,
+    seed: u64,
+) -> Result<GrayVolume, ImagingError> {
     let envelope = render_tee_envelope(anatomy, grid, params, seed)?;
     let floor_db = params.top_db - params.dynamic_range_db;
     let range = params.dynamic_range_db;
@@ -207,7 +212,12 @@ pub fn render_tee(anatomy: &dyn Anatomy, grid: &Geometry, params: &TeeParams, se
 /// The linear echo envelope before log compression (amplitude; a uniform leaflet
 /// region at zero net gain has E[env²] = 10^(leaflet_db/10)), zero outside the sector.
 /// This is what [`render_tee`] compresses; exposed for speckle analysis.
-pub fn render_tee_envelope(anatomy: &dyn Anatomy, grid: &Geometry, params: &TeeParams, seed: u64) -> Result<GrayVolume, ImagingError> {
+pub fn render_tee_envelope(
+    anatomy: &dyn Anatomy,
+    grid: &Geometry,
+    params: &TeeParams,
+    seed: u64,
+) -> Result<GrayVolume, ImagingError> {
     params.validate()?;
     let sector = params.sector(anatomy);
     let tissue = sample_tissue(anatomy, grid);
@@ -231,8 +241,13 @@ pub fn render_tee_envelope(anatomy: &dyn Anatomy, grid: &Geometry, params: &TeeP
 fn backscatter_power(tissue: &TissueVolumes, sector: &Sector, params: &TeeParams) -> (Vec<f32>, Vec<f32>) {
     let grid = tissue.geometry();
     let lin = |db: f64| 10f64.powf(db / 10.0);
-    let (pl, pw, pm, pf, pb) =
-        (lin(params.leaflet_db), lin(params.wall_db), lin(params.myocardium_db), lin(params.fat_db), lin(params.blood_db));
+    let (pl, pw, pm, pf, pb) = (
+        lin(params.leaflet_db),
+        lin(params.wall_db),
+        lin(params.myocardium_db),
+        lin(params.fat_db),
+        lin(params.blood_db),
+    );
     let power = (0..grid.len())
         .into_par_iter()
         .map(|idx| {
@@ -311,10 +326,18 @@ fn polar_grid(grid: &Geometry, sector: &Sector, params: &TeeParams) -> Result<Po
 
 /// Power on the polar grid: the voxel power interpolated at each sample, times the
 /// loss along the ray (attenuation by tissue type, shadowing by echo power) and the TGC gain.
-fn polar_power(power: &[f32], soft: &[f32], grid: &Geometry, sector: &Sector, polar: &PolarGrid, params: &TeeParams) -> Vec<f32> {
+fn polar_power(
+    power: &[f32],
+    soft: &[f32],
+    grid: &Geometry,
+    sector: &Sector,
+    polar: &PolarGrid,
+    params: &TeeParams,
+) -> Vec<f32> {
     // Round-trip attenuation per mm: 2 · f · α[dB/cm/MHz] / 10.
     let per_mm = |alpha: f64| 2.0 * params.frequency_mhz * alpha / 10.0;
-    let (tissue_loss, blood_loss) = (per_mm(params.tissue_attenuation_db_cm_mhz), per_mm(params.blood_attenuation_db_cm_mhz));
+    let (tissue_loss, blood_loss) =
+        (per_mm(params.tissue_attenuation_db_cm_mhz), per_mm(params.blood_attenuation_db_cm_mhz));
     let tgc = params.tgc_compensation * tissue_loss;
     let nr = polar.nr;
     let mut out = vec![0.0f32; polar.len()];

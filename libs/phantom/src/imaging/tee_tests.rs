@@ -123,7 +123,13 @@ fn lag1_correlation(env: &GrayVolume, mask: &[bool], axis: usize) -> f64 {
 #[test]
 fn speckle_is_rayleigh_and_elongated_laterally() {
     let g = grid();
-    let p = TeeParams { tgc_compensation: 1.0, blood_attenuation_db_cm_mhz: 0.5, haze_db: -200.0, shadow_db_per_mm: 0.0, ..params() };
+    let p = TeeParams {
+        tgc_compensation: 1.0,
+        blood_attenuation_db_cm_mhz: 0.5,
+        haze_db: -200.0,
+        shadow_db_per_mm: 0.0,
+        ..params()
+    };
     let env = render_tee_envelope(&UniformTissue, &g, &p, 11).unwrap();
     let sector = p.sector(&UniformTissue);
     let mask: Vec<bool> = (0..g.len()).map(|idx| sector.contains(&sector.beam_point(&world(&g, idx)))).collect();
@@ -132,10 +138,14 @@ fn speckle_is_rayleigh_and_elongated_laterally() {
     let (mean, sd) = mean_sd(&inside);
     let snr = mean / sd;
     let rayleigh = (std::f64::consts::PI / (4.0 - std::f64::consts::PI)).sqrt();
-    eprintln!("speckle SNR {snr:.3} (Rayleigh {rayleigh:.3}), mean power {:.2} dB", 10.0 * (inside.iter().map(|&v| (v as f64).powi(2)).sum::<f64>() / inside.len() as f64).log10());
+    eprintln!(
+        "speckle SNR {snr:.3} (Rayleigh {rayleigh:.3}), mean power {:.2} dB",
+        10.0 * (inside.iter().map(|&v| (v as f64).powi(2)).sum::<f64>() / inside.len() as f64).log10()
+    );
     assert!((snr / rayleigh - 1.0).abs() < 0.10, "SNR {snr}");
     // Beam runs along +y at the centre: axial speckle is finer than lateral.
-    let (lat_x, axial_y, lat_z) = (lag1_correlation(&env, &mask, 0), lag1_correlation(&env, &mask, 1), lag1_correlation(&env, &mask, 2));
+    let (lat_x, axial_y, lat_z) =
+        (lag1_correlation(&env, &mask, 0), lag1_correlation(&env, &mask, 1), lag1_correlation(&env, &mask, 2));
     eprintln!("envelope lag-1 correlation: x {lat_x:.2}, y (axial) {axial_y:.2}, z {lat_z:.2}");
     assert!(lat_x > 0.4 && lat_z > 0.4, "lateral correlation {lat_x} {lat_z}");
     assert!(axial_y < 0.25, "axial correlation {axial_y}");
@@ -170,7 +180,11 @@ fn same_seed_same_bits_on_any_thread_count() {
     let g = Geometry::new([40; 3], [SPACING; 3], [-11.7; 3]).unwrap();
     let a = SlabInCylinder::new(Point3::origin(), Vector3::new(0.3, 1.0, 0.2));
     let run = |threads: usize, seed: u64| {
-        rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap().install(|| render_tee(&a, &g, &params(), seed).unwrap())
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| render_tee(&a, &g, &params(), seed).unwrap())
     };
     let one = run(1, 9);
     assert_eq!(one.data(), run(4, 9).data());

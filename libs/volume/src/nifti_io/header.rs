@@ -112,25 +112,14 @@ impl NiftiInfo {
 }
 
 fn field_error(path: &Path, field: &str, message: impl std::fmt::Display) -> VolumeError {
-    VolumeError::File {
-        path: path.to_path_buf(),
-        message: format!("header field {field}: {message}"),
-    }
+    VolumeError::File { path: path.to_path_buf(), message: format!("header field {field}: {message}") }
 }
 
 /// Checks a parsed header and derives what the readers need.
 pub(crate) fn interpret(path: &Path, h: &NiftiHeader) -> Result<NiftiInfo, VolumeError> {
     if h.sizeof_hdr != 348 {
-        let hint = if h.sizeof_hdr == 540 {
-            " (NIfTI-2 is not supported)"
-        } else {
-            ""
-        };
-        return Err(field_error(
-            path,
-            "sizeof_hdr",
-            format!("is {}, expected 348{hint}", h.sizeof_hdr),
-        ));
+        let hint = if h.sizeof_hdr == 540 { " (NIfTI-2 is not supported)" } else { "" };
+        return Err(field_error(path, "sizeof_hdr", format!("is {}, expected 348{hint}", h.sizeof_hdr)));
     }
     if &h.magic != b"n+1\0" {
         return Err(field_error(
@@ -144,38 +133,20 @@ pub(crate) fn interpret(path: &Path, h: &NiftiHeader) -> Result<NiftiInfo, Volum
         field_error(
             path,
             "datatype",
-            format!(
-                "code {} is not supported (expected uint8, int16, uint16, int32, float32, float64)",
-                h.datatype
-            ),
+            format!("code {} is not supported (expected uint8, int16, uint16, int32, float32, float64)", h.datatype),
         )
     })?;
     let vox_offset = h.vox_offset;
     if !vox_offset.is_finite() || vox_offset < 352.0 || vox_offset.fract() != 0.0 {
-        return Err(field_error(
-            path,
-            "vox_offset",
-            format!("is {vox_offset}, expected an integer ≥ 352"),
-        ));
+        return Err(field_error(path, "vox_offset", format!("is {vox_offset}, expected an integer ≥ 352")));
     }
     let total_voxels = dims.iter().map(|&d| d as u64).product::<u64>() * frames as u64;
     if total_voxels > MAX_VOXELS {
-        return Err(field_error(
-            path,
-            "dim",
-            format!("claims {total_voxels} voxels, more than the limit 2^31"),
-        ));
+        return Err(field_error(path, "dim", format!("claims {total_voxels} voxels, more than the limit 2^31")));
     }
     let (geometry, geometry_source) = geometry(path, h, dims)?;
     let (scl_slope, scl_inter) = if h.scl_slope != 0.0 && h.scl_slope.is_finite() {
-        (
-            h.scl_slope as f64,
-            if h.scl_inter.is_finite() {
-                h.scl_inter as f64
-            } else {
-                0.0
-            },
-        )
+        (h.scl_slope as f64, if h.scl_inter.is_finite() { h.scl_inter as f64 } else { 0.0 })
     } else {
         (1.0, 0.0)
     };
@@ -205,22 +176,14 @@ pub(crate) fn interpret(path: &Path, h: &NiftiHeader) -> Result<NiftiInfo, Volum
 fn sizes(path: &Path, h: &NiftiHeader) -> Result<([usize; 3], usize), VolumeError> {
     let ndim = h.dim[0] as i16;
     if !(1..=7).contains(&ndim) {
-        return Err(field_error(
-            path,
-            "dim[0]",
-            format!("is {ndim}, expected 1..=7"),
-        ));
+        return Err(field_error(path, "dim[0]", format!("is {ndim}, expected 1..=7")));
     }
     let ndim = ndim as usize;
     let mut size = [1usize; 7];
     for axis in 1..=ndim {
         let d = h.dim[axis] as i16;
         if d < 1 {
-            return Err(field_error(
-                path,
-                &format!("dim[{axis}]"),
-                format!("is {d}, expected ≥ 1"),
-            ));
+            return Err(field_error(path, &format!("dim[{axis}]"), format!("is {d}, expected ≥ 1")));
         }
         size[axis - 1] = d as usize;
     }
@@ -244,19 +207,11 @@ fn unit_to_mm(path: &Path, xyzt_units: u8) -> Result<f64, VolumeError> {
         0 | 2 => Ok(1.0),
         1 => Ok(1000.0),
         3 => Ok(1e-3),
-        other => Err(field_error(
-            path,
-            "xyzt_units",
-            format!("spatial unit code {other} is not a length"),
-        )),
+        other => Err(field_error(path, "xyzt_units", format!("spatial unit code {other} is not a length"))),
     }
 }
 
-fn geometry(
-    path: &Path,
-    h: &NiftiHeader,
-    dims: [usize; 3],
-) -> Result<(Geometry, GeometrySource), VolumeError> {
+fn geometry(path: &Path, h: &NiftiHeader, dims: [usize; 3]) -> Result<(Geometry, GeometrySource), VolumeError> {
     let to_mm = unit_to_mm(path, h.xyzt_units)?;
     let geometry_error = |field: &str, e: VolumeError| match e {
         VolumeError::Geometry(m) => field_error(path, field, m),
@@ -268,17 +223,12 @@ fn geometry(
         for (r, row) in rows.iter().enumerate() {
             for c in 0..4 {
                 if !row[c].is_finite() {
-                    return Err(field_error(
-                        path,
-                        "srow",
-                        format!("element ({r}, {c}) is not finite"),
-                    ));
+                    return Err(field_error(path, "srow", format!("element ({r}, {c}) is not finite")));
                 }
                 affine[(r, c)] = row[c] as f64 * to_mm;
             }
         }
-        let g =
-            Geometry::from_affine(dims, &affine).map_err(|e| geometry_error("srow (sform)", e))?;
+        let g = Geometry::from_affine(dims, &affine).map_err(|e| geometry_error("srow (sform)", e))?;
         return Ok((g, GeometrySource::Sform));
     }
     let spacing = pixdim_spacing(path, h, to_mm)?;
@@ -317,19 +267,11 @@ fn pixdim_spacing(path: &Path, h: &NiftiHeader, to_mm: f64) -> Result<[f64; 3], 
 fn quaternion_direction(path: &Path, h: &NiftiHeader) -> Result<Matrix3<f64>, VolumeError> {
     let (b, c, d) = (h.quatern_b as f64, h.quatern_c as f64, h.quatern_d as f64);
     if ![b, c, d].iter().all(|v| v.is_finite()) {
-        return Err(field_error(
-            path,
-            "quatern_b/c/d",
-            "quaternion is not finite",
-        ));
+        return Err(field_error(path, "quatern_b/c/d", "quaternion is not finite"));
     }
     let bcd = b * b + c * c + d * d;
     if bcd > 1.0 + 1e-4 {
-        return Err(field_error(
-            path,
-            "quatern_b/c/d",
-            format!("b² + c² + d² = {bcd} exceeds 1"),
-        ));
+        return Err(field_error(path, "quatern_b/c/d", format!("b² + c² + d² = {bcd} exceeds 1")));
     }
     let a = (1.0 - bcd).max(0.0).sqrt();
     let n = (a * a + bcd).sqrt();
@@ -351,46 +293,22 @@ fn quaternion_direction(path: &Path, h: &NiftiHeader) -> Result<Matrix3<f64>, Vo
 
 /// Unit quaternion (b, c, d with a ≥ 0) and qfac of an orthonormal direction matrix.
 pub(crate) fn direction_to_quaternion(direction: &Matrix3<f64>) -> ([f64; 3], f64) {
-    let qfac = if direction.determinant() < 0.0 {
-        -1.0
-    } else {
-        1.0
-    };
+    let qfac = if direction.determinant() < 0.0 { -1.0 } else { 1.0 };
     let r = direction * Matrix3::from_diagonal(&Vector3::new(1.0, 1.0, qfac));
     let trace = r[(0, 0)] + r[(1, 1)] + r[(2, 2)];
     // Choose the largest of 4a², 4b², 4c², 4d² as pivot for a well-conditioned division.
     let (a, b, c, d) = if trace > 0.0 {
         let s = 2.0 * (1.0 + trace).sqrt(); // s = 4a
-        (
-            0.25 * s,
-            (r[(2, 1)] - r[(1, 2)]) / s,
-            (r[(0, 2)] - r[(2, 0)]) / s,
-            (r[(1, 0)] - r[(0, 1)]) / s,
-        )
+        (0.25 * s, (r[(2, 1)] - r[(1, 2)]) / s, (r[(0, 2)] - r[(2, 0)]) / s, (r[(1, 0)] - r[(0, 1)]) / s)
     } else if r[(0, 0)] > r[(1, 1)] && r[(0, 0)] > r[(2, 2)] {
         let s = 2.0 * (1.0 + r[(0, 0)] - r[(1, 1)] - r[(2, 2)]).sqrt(); // 4b
-        (
-            (r[(2, 1)] - r[(1, 2)]) / s,
-            0.25 * s,
-            (r[(0, 1)] + r[(1, 0)]) / s,
-            (r[(0, 2)] + r[(2, 0)]) / s,
-        )
+        ((r[(2, 1)] - r[(1, 2)]) / s, 0.25 * s, (r[(0, 1)] + r[(1, 0)]) / s, (r[(0, 2)] + r[(2, 0)]) / s)
     } else if r[(1, 1)] > r[(2, 2)] {
         let s = 2.0 * (1.0 - r[(0, 0)] + r[(1, 1)] - r[(2, 2)]).sqrt(); // 4c
-        (
-            (r[(0, 2)] - r[(2, 0)]) / s,
-            (r[(0, 1)] + r[(1, 0)]) / s,
-            0.25 * s,
-            (r[(1, 2)] + r[(2, 1)]) / s,
-        )
+        ((r[(0, 2)] - r[(2, 0)]) / s, (r[(0, 1)] + r[(1, 0)]) / s, 0.25 * s, (r[(1, 2)] + r[(2, 1)]) / s)
     } else {
         let s = 2.0 * (1.0 - r[(0, 0)] - r[(1, 1)] + r[(2, 2)]).sqrt(); // 4d
-        (
-            (r[(1, 0)] - r[(0, 1)]) / s,
-            (r[(0, 2)] + r[(2, 0)]) / s,
-            (r[(1, 2)] + r[(2, 1)]) / s,
-            0.25 * s,
-        )
+        ((r[(1, 0)] - r[(0, 1)]) / s, (r[(0, 2)] + r[(2, 0)]) / s, (r[(1, 2)] + r[(2, 1)]) / s, 0.25 * s)
     };
     let sign = if a < 0.0 { -1.0 } else { 1.0 };
     ([b * sign, c * sign, d * sign], qfac)

@@ -20,10 +20,7 @@ use crate::{GrayVolume, LabelVolume, Volume, VolumeError};
 const MAX_DEFLATE_RATIO: u64 = 1100;
 
 fn file_error(path: &Path, message: impl Into<String>) -> VolumeError {
-    VolumeError::File {
-        path: path.to_path_buf(),
-        message: message.into(),
-    }
+    VolumeError::File { path: path.to_path_buf(), message: message.into() }
 }
 
 /// Reads and checks the header only.
@@ -36,42 +33,18 @@ pub fn read_header(path: impl AsRef<Path>) -> Result<NiftiInfo, VolumeError> {
 /// Opens a file, parses and checks its header, and leaves the stream positioned
 /// right after the 348 header bytes.
 fn open_checked(path: &Path) -> Result<(NiftiInfo, Box<dyn Read>), VolumeError> {
-    let file = File::open(path).map_err(|source| VolumeError::Io {
-        path: path.to_path_buf(),
-        source,
-    })?;
-    let file_len = file
-        .metadata()
-        .map_err(|source| VolumeError::Io {
-            path: path.to_path_buf(),
-            source,
-        })?
-        .len();
+    let file = File::open(path).map_err(|source| VolumeError::Io { path: path.to_path_buf(), source })?;
+    let file_len = file.metadata().map_err(|source| VolumeError::Io { path: path.to_path_buf(), source })?.len();
     let mut buffered = BufReader::new(file);
-    let head = buffered.fill_buf().map_err(|source| VolumeError::Io {
-        path: path.to_path_buf(),
-        source,
-    })?;
+    let head = buffered.fill_buf().map_err(|source| VolumeError::Io { path: path.to_path_buf(), source })?;
     let gzip = head.starts_with(&[0x1f, 0x8b]);
-    let mut stream: Box<dyn Read> = if gzip {
-        Box::new(MultiGzDecoder::new(buffered))
-    } else {
-        Box::new(buffered)
-    };
+    let mut stream: Box<dyn Read> = if gzip { Box::new(MultiGzDecoder::new(buffered)) } else { Box::new(buffered) };
     let header = NiftiHeader::from_reader(&mut stream).map_err(|e| header_error(path, gzip, e))?;
     let info = interpret(path, &header)?;
     let required = info.required_bytes();
-    let capacity = if gzip {
-        file_len.saturating_mul(MAX_DEFLATE_RATIO)
-    } else {
-        file_len
-    };
+    let capacity = if gzip { file_len.saturating_mul(MAX_DEFLATE_RATIO) } else { file_len };
     if required > capacity {
-        let what = if gzip {
-            "can decompress to at most"
-        } else {
-            "has"
-        };
+        let what = if gzip { "can decompress to at most" } else { "has" };
         return Err(file_error(
             path,
             format!(
@@ -84,10 +57,9 @@ fn open_checked(path: &Path) -> Result<(NiftiInfo, Box<dyn Read>), VolumeError> 
 
 fn header_error(path: &Path, gzip: bool, e: nifti::NiftiError) -> VolumeError {
     match e {
-        nifti::NiftiError::InvalidFormat => file_error(
-            path,
-            "not a NIfTI-1 file: header field magic is not \"n+1\" or \"ni1\"",
-        ),
+        nifti::NiftiError::InvalidFormat => {
+            file_error(path, "not a NIfTI-1 file: header field magic is not \"n+1\" or \"ni1\"")
+        }
         nifti::NiftiError::Io(io) if io.kind() == std::io::ErrorKind::UnexpectedEof => file_error(
             path,
             if gzip {
@@ -103,19 +75,13 @@ fn header_error(path: &Path, gzip: bool, e: nifti::NiftiError) -> VolumeError {
 
 /// Reads the bytes of one frame and verifies the rest of the file is present
 /// (for gzip this also checks the stream's CRC).
-fn read_frame_bytes(
-    path: &Path,
-    frame: Option<usize>,
-) -> Result<(NiftiInfo, Vec<u8>), VolumeError> {
+fn read_frame_bytes(path: &Path, frame: Option<usize>) -> Result<(NiftiInfo, Vec<u8>), VolumeError> {
     let (info, mut stream) = open_checked(path)?;
     let frame = match frame {
         Some(f) if f >= info.frames => {
             return Err(file_error(
                 path,
-                format!(
-                    "frame index {f} is out of range: header field dim[4] gives {} frames",
-                    info.frames
-                ),
+                format!("frame index {f} is out of range: header field dim[4] gives {} frames", info.frames),
             ))
         }
         Some(f) => f,
@@ -123,27 +89,16 @@ fn read_frame_bytes(
         None => {
             return Err(file_error(
                 path,
-                format!(
-                    "is 4D with {} frames (header field dim[4]); a frame index is needed",
-                    info.frames
-                ),
+                format!("is 4D with {} frames (header field dim[4]); a frame index is needed", info.frames),
             ))
         }
     };
-    let io_error = |e: std::io::Error| {
-        file_error(
-            path,
-            format!("truncated or corrupt file while reading voxel data: {e}"),
-        )
-    };
+    let io_error =
+        |e: std::io::Error| file_error(path, format!("truncated or corrupt file while reading voxel data: {e}"));
     let skip = info.vox_offset - 348 + frame as u64 * info.frame_bytes();
-    let skipped =
-        std::io::copy(&mut (&mut stream).take(skip), &mut std::io::sink()).map_err(io_error)?;
+    let skipped = std::io::copy(&mut (&mut stream).take(skip), &mut std::io::sink()).map_err(io_error)?;
     let mut bytes = Vec::new();
-    (&mut stream)
-        .take(info.frame_bytes())
-        .read_to_end(&mut bytes)
-        .map_err(io_error)?;
+    (&mut stream).take(info.frame_bytes()).read_to_end(&mut bytes).map_err(io_error)?;
     let rest = info.required_bytes() - info.vox_offset - (frame as u64 + 1) * info.frame_bytes();
     let tail = std::io::copy(&mut stream, &mut std::io::sink()).map_err(io_error)?;
     if skipped < skip || (bytes.len() as u64) < info.frame_bytes() || tail < rest {
@@ -170,11 +125,7 @@ fn decode<R: Send>(bytes: &[u8], info: &NiftiInfo, f: impl Fn(f64) -> R + Sync) 
                 .map(|c| {
                     let mut a = [0u8; N];
                     a.copy_from_slice(c);
-                    let v = if big {
-                        <$t>::from_be_bytes(a)
-                    } else {
-                        <$t>::from_le_bytes(a)
-                    };
+                    let v = if big { <$t>::from_be_bytes(a) } else { <$t>::from_le_bytes(a) };
                     f(v as f64)
                 })
                 .collect()
@@ -227,10 +178,7 @@ enum BadLabel {
 /// Reads a label map (one frame of a 4D file). scl_slope/scl_inter are ignored:
 /// labels are stored values. Integer types must hold values in 0..=65535; float
 /// types must hold integers (within 1e-3, then rounded) in that range.
-pub fn read_labels(
-    path: impl AsRef<Path>,
-    frame: Option<usize>,
-) -> Result<LabelVolume, VolumeError> {
+pub fn read_labels(path: impl AsRef<Path>, frame: Option<usize>) -> Result<LabelVolume, VolumeError> {
     let path = path.as_ref();
     let (info, bytes) = read_frame_bytes(path, frame)?;
     let values = decode(&bytes, &info, |v| {
@@ -257,10 +205,7 @@ pub fn read_labels(
                         format!("value {} is outside the label range 0..=65535", shortest(x))
                     }
                 };
-                return Err(file_error(
-                    path,
-                    format!("label map voxel ({i}, {j}, {k}): {what}"),
-                ));
+                return Err(file_error(path, format!("label map voxel ({i}, {j}, {k}): {what}")));
             }
         }
     }

@@ -17,10 +17,7 @@ struct RawNifti {
 
 impl RawNifti {
     fn new(dim: &[i16], datatype: i16, bitpix: i16, big: bool) -> Self {
-        let mut r = RawNifti {
-            bytes: vec![0; 352],
-            big,
-        };
+        let mut r = RawNifti { bytes: vec![0; 352], big };
         r.i32(0, 348);
         r.i16(40, dim.len() as i16);
         for (n, &d) in dim.iter().enumerate() {
@@ -73,21 +70,13 @@ impl RawNifti {
     }
     fn data_i16(&mut self, values: &[i16]) {
         for &v in values {
-            let b = if self.big {
-                v.to_be_bytes()
-            } else {
-                v.to_le_bytes()
-            };
+            let b = if self.big { v.to_be_bytes() } else { v.to_le_bytes() };
             self.bytes.extend_from_slice(&b);
         }
     }
     fn data_f32(&mut self, values: &[f32]) {
         for &v in values {
-            let b = if self.big {
-                v.to_be_bytes()
-            } else {
-                v.to_le_bytes()
-            };
+            let b = if self.big { v.to_be_bytes() } else { v.to_le_bytes() };
             self.bytes.extend_from_slice(&b);
         }
     }
@@ -111,10 +100,7 @@ fn message(e: VolumeError) -> String {
 
 fn assert_err_contains<T: std::fmt::Debug>(r: Result<T, VolumeError>, path: &Path, parts: &[&str]) {
     let m = message(r.expect_err("expected an error"));
-    assert!(
-        m.contains(&path.display().to_string()),
-        "message lacks the path: {m}"
-    );
+    assert!(m.contains(&path.display().to_string()), "message lacks the path: {m}");
     for p in parts {
         assert!(m.contains(p), "message lacks {p:?}: {m}");
     }
@@ -131,27 +117,16 @@ fn sform_only_file_gives_the_stored_affine() {
     let (c, s) = (30f32.to_radians().cos(), 30f32.to_radians().sin());
     let mut raw = RawNifti::new(&[3, 4, 5], 4, 16, false);
     raw.pixdim(&[1.0, 9.0, 9.0, 9.0]);
-    raw.sform([
-        [0.5, 0.0, 0.0, -10.0],
-        [0.0, 0.8 * c, -1.2 * s, 5.0],
-        [0.0, 0.8 * s, 1.2 * c, 7.5],
-    ]);
+    raw.sform([[0.5, 0.0, 0.0, -10.0], [0.0, 0.8 * c, -1.2 * s, 5.0], [0.0, 0.8 * s, 1.2 * c, 7.5]]);
     raw.data_i16(&ramp(60));
     let path = raw.write(dir.path(), "sform.nii");
     let info = read_header(&path).unwrap();
     assert_eq!(info.geometry_source, GeometrySource::Sform);
-    assert_eq!(
-        (info.dims, info.frames, info.datatype),
-        ([3, 4, 5], 1, VoxelType::I16)
-    );
+    assert_eq!((info.dims, info.frames, info.datatype), ([3, 4, 5], 1, VoxelType::I16));
     let g = &info.geometry;
     let p = g.voxel_to_world(&Point3::new(1.0, 2.0, 3.0));
     let (c, s) = (c as f64, s as f64);
-    let expect = Point3::new(
-        -10.0 + 0.5,
-        5.0 + 0.8 * c * 2.0 - 1.2 * s * 3.0,
-        7.5 + 0.8 * s * 2.0 + 1.2 * c * 3.0,
-    );
+    let expect = Point3::new(-10.0 + 0.5, 5.0 + 0.8 * c * 2.0 - 1.2 * s * 3.0, 7.5 + 0.8 * s * 2.0 + 1.2 * c * 3.0);
     assert!((p - expect).norm() < 1e-5, "{p} vs {expect}");
     assert!((g.spacing - Vector3::new(0.5, 0.8, 1.2)).norm() < 1e-6);
     let v = read_gray(&path, None).unwrap();
@@ -198,10 +173,7 @@ fn big_endian_file_with_scaling() {
     raw.data_i16(&[-4, 0, 1, 2, 100, 7, -32768, 32767]);
     let path = raw.write(dir.path(), "be.nii");
     let v = read_gray(&path, None).unwrap();
-    assert_eq!(
-        v.data(),
-        &[-5.0, -3.0, -2.5, -2.0, 47.0, 0.5, -16387.0, 16380.5]
-    );
+    assert_eq!(v.data(), &[-5.0, -3.0, -2.5, -2.0, 47.0, 0.5, -16387.0, 16380.5]);
     // Labels ignore scaling: the stored -4 is an error, naming the voxel and value.
     assert_err_contains(read_labels(&path, None), &path, &["(0, 0, 0)", "-4"]);
 }
@@ -225,17 +197,10 @@ fn four_d_frames() {
     let path = raw.write(dir.path(), "cine.nii.gz");
     let info = read_header(&path).unwrap();
     assert_eq!((info.dims, info.frames), ([2, 2, 1], 3));
-    assert_eq!(
-        read_gray(&path, Some(2)).unwrap().data(),
-        &[8.0, 9.0, 10.0, 11.0]
-    );
+    assert_eq!(read_gray(&path, Some(2)).unwrap().data(), &[8.0, 9.0, 10.0, 11.0]);
     assert_eq!(read_labels(&path, Some(1)).unwrap().data(), &[4, 5, 6, 7]);
     assert_err_contains(read_gray(&path, None), &path, &["dim[4]", "3 frames"]);
-    assert_err_contains(
-        read_gray(&path, Some(3)),
-        &path,
-        &["frame index 3", "dim[4]"],
-    );
+    assert_err_contains(read_gray(&path, Some(3)), &path, &["frame index 3", "dim[4]"]);
     // A 4D file of one frame reads as 3D.
     let mut one = RawNifti::new(&[2, 1, 1, 1], 16, 32, false);
     one.data_f32(&[1.5, 2.5]);
@@ -253,11 +218,7 @@ fn float_labels_round_or_fail() {
     let mut frac = RawNifti::new(&[3, 1, 1], 16, 32, false);
     frac.data_f32(&[0.0, 1.0, 2.3]);
     let p = frac.write(dir.path(), "frac.nii");
-    assert_err_contains(
-        read_labels(&p, None),
-        &p,
-        &["(2, 0, 0)", "2.3", "not an integer"],
-    );
+    assert_err_contains(read_labels(&p, None), &p, &["(2, 0, 0)", "2.3", "not an integer"]);
     let mut neg = RawNifti::new(&[3, 1, 1], 16, 32, false);
     neg.data_f32(&[0.0, -1.0, 2.0]);
     let p = neg.write(dir.path(), "neg.nii");
@@ -271,11 +232,7 @@ fn float_labels_round_or_fail() {
 
 fn rotated_geometry(flip: bool) -> Geometry {
     let r = Rotation3::from_euler_angles(0.3, -0.5, 1.1).into_inner();
-    let d = if flip {
-        r * Matrix3::from_diagonal(&Vector3::new(1.0, -1.0, 1.0))
-    } else {
-        r
-    };
+    let d = if flip { r * Matrix3::from_diagonal(&Vector3::new(1.0, -1.0, 1.0)) } else { r };
     Geometry::with_direction([5, 4, 3], [0.4, 0.9, 1.7], [-12.5, 33.0, 4.25], d).unwrap()
 }
 
@@ -286,14 +243,7 @@ fn gray_round_trip_every_type_and_compression() {
         let g = rotated_geometry(flip);
         let values: Vec<f32> = (0..g.len()).map(|n| n as f32 * 1.75 - 20.0).collect();
         let v = GrayVolume::from_vec(g.clone(), values.clone()).unwrap();
-        for t in [
-            VoxelType::U8,
-            VoxelType::I16,
-            VoxelType::U16,
-            VoxelType::I32,
-            VoxelType::F32,
-            VoxelType::F64,
-        ] {
+        for t in [VoxelType::U8, VoxelType::I16, VoxelType::U16, VoxelType::I32, VoxelType::F32, VoxelType::F64] {
             for ext in ["nii", "nii.gz"] {
                 let path = dir.path().join(format!("g_{flip}_{t:?}.{ext}"));
                 write_gray(&path, &v, t).unwrap();
@@ -308,11 +258,7 @@ fn gray_round_trip_every_type_and_compression() {
                     _ => (f32::MIN, f32::MAX),
                 };
                 for (a, b) in values.iter().zip(back.data()) {
-                    let expect = if t.is_float() {
-                        *a
-                    } else {
-                        a.round().clamp(lo, hi)
-                    };
+                    let expect = if t.is_float() { *a } else { a.round().clamp(lo, hi) };
                     assert_eq!(expect, *b, "{t:?} {ext}");
                 }
             }
@@ -328,20 +274,14 @@ fn written_header_has_identical_sform_and_qform() {
         let path = dir.path().join(format!("h{flip}.nii.gz"));
         write_binary(&path, &Volume::filled(g.clone(), 1u8)).unwrap();
         let mut h = nifti::NiftiHeader::from_file(&path).unwrap();
-        assert_eq!(
-            (h.sform_code, h.qform_code, h.xyzt_units, h.datatype),
-            (1, 1, 10, 2)
-        );
+        assert_eq!((h.sform_code, h.qform_code, h.xyzt_units, h.datatype), (1, 1, 10, 2));
         assert!(h.descrip.iter().all(|&c| c == 0));
         assert_eq!(h.pixdim[0], if flip { -1.0 } else { 1.0 });
         assert_eq!(&h.pixdim[1..4], &[0.4f32, 0.9, 1.7]);
         h.sform_code = 0;
         let from_qform = header::interpret(&path, &h).unwrap();
         assert_eq!(from_qform.geometry_source, GeometrySource::Qform);
-        assert!(
-            from_qform.geometry.same_grid(&g, 1e-4),
-            "qform differs, flip {flip}"
-        );
+        assert!(from_qform.geometry.same_grid(&g, 1e-4), "qform differs, flip {flip}");
     }
 }
 
@@ -349,26 +289,15 @@ fn written_header_has_identical_sform_and_qform() {
 fn label_round_trip_and_range_errors() {
     let dir = tempfile::tempdir().unwrap();
     let g = rotated_geometry(false);
-    let labels: Vec<u16> = (0..g.len())
-        .map(|n| [0u16, 1, 2, 3, 300, 40000][n % 6])
-        .collect();
+    let labels: Vec<u16> = (0..g.len()).map(|n| [0u16, 1, 2, 3, 300, 40000][n % 6]).collect();
     let v = LabelVolume::from_vec(g, labels).unwrap();
-    for t in [
-        VoxelType::U16,
-        VoxelType::I32,
-        VoxelType::F32,
-        VoxelType::F64,
-    ] {
+    for t in [VoxelType::U16, VoxelType::I32, VoxelType::F32, VoxelType::F64] {
         let path = dir.path().join(format!("l{t:?}.nii.gz"));
         write_labels(&path, &v, t).unwrap();
         assert_eq!(read_labels(&path, None).unwrap().data(), v.data());
     }
     let p = dir.path().join("u8.nii");
-    assert_err_contains(
-        write_labels(&p, &v, VoxelType::U8),
-        &p,
-        &["300", "(4, 0, 0)", "U8"],
-    );
+    assert_err_contains(write_labels(&p, &v, VoxelType::U8), &p, &["300", "(4, 0, 0)", "U8"]);
     assert!(!p.exists());
     let p = dir.path().join("i16.nii");
     assert_err_contains(write_labels(&p, &v, VoxelType::I16), &p, &["40000"]);
@@ -424,11 +353,7 @@ fn bad_spacing_dimensionality_size_and_type() {
     }
     // sform with a zero column is a zero spacing too.
     let mut raw = RawNifti::new(&[2, 2, 2], 2, 8, false);
-    raw.sform([
-        [1.0, 0.0, 0.0, 0.0],
-        [0.0, 0.0, 0.0, 0.0],
-        [0.0, 0.0, 1.0, 0.0],
-    ]);
+    raw.sform([[1.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0]]);
     raw.bytes.extend_from_slice(&[0; 8]);
     let p = raw.write(dir.path(), "sform0.nii");
     assert_err_contains(read_header(&p), &p, &["srow", "column 1"]);
@@ -481,13 +406,7 @@ fn four_d_round_trip() {
     let dir = tempfile::tempdir().unwrap();
     let g = rotated_geometry(true);
     let frames: Vec<GrayVolume> = (0..3)
-        .map(|f| {
-            GrayVolume::from_vec(
-                g.clone(),
-                (0..g.len()).map(|n| (n * 10 + f) as f32).collect(),
-            )
-            .unwrap()
-        })
+        .map(|f| GrayVolume::from_vec(g.clone(), (0..g.len()).map(|n| (n * 10 + f) as f32).collect()).unwrap())
         .collect();
     let path = dir.path().join("cine.nii.gz");
     write_gray_frames(&path, &frames, VoxelType::I32, 0.04).unwrap();
@@ -533,25 +452,19 @@ fn quaternion_round_trip_covers_every_pivot() {
         }
     }
     let tilted = Vector3::new(1.0, -2.0, 0.5).normalize();
-    directions
-        .push(Rotation3::from_axis_angle(&nalgebra::Unit::new_normalize(tilted), 3.0).into_inner());
+    directions.push(Rotation3::from_axis_angle(&nalgebra::Unit::new_normalize(tilted), 3.0).into_inner());
     let path = Path::new("in-memory.nii");
     for d in directions {
         for flip in [1.0, -1.0] {
             let dir = d * Matrix3::from_diagonal(&Vector3::new(1.0, 1.0, flip));
-            let g =
-                Geometry::with_direction([3, 4, 5], [0.5, 1.0, 2.0], [1.0, 2.0, 3.0], dir).unwrap();
+            let g = Geometry::with_direction([3, 4, 5], [0.5, 1.0, 2.0], [1.0, 2.0, 3.0], dir).unwrap();
             let mut h = write::build_header(path, &g, VoxelType::F32, write::Frames::ONE).unwrap();
             h.sform_code = 0;
             let info = header::interpret(path, &h).unwrap();
             // Near 180° the implied a = √(1 − b² − c² − d²) loses digits to the
             // float32 storage of b, c, d (≈ 2e-5 at 0.999π): a limit of the format.
             let err = (info.geometry.direction - dir).abs().max();
-            assert!(
-                err < 1e-4,
-                "direction {dir} came back as {} ({err})",
-                info.geometry.direction
-            );
+            assert!(err < 1e-4, "direction {dir} came back as {} ({err})", info.geometry.direction);
         }
     }
 }

@@ -16,20 +16,13 @@ use super::header::{direction_to_quaternion, VoxelType};
 use crate::{BinaryVolume, Geometry, GrayVolume, LabelVolume, Volume, VolumeError, GRID_TOLERANCE_MM};
 
 fn file_error(path: &Path, message: impl Into<String>) -> VolumeError {
-    VolumeError::File {
-        path: path.to_path_buf(),
-        message: message.into(),
-    }
+    VolumeError::File { path: path.to_path_buf(), message: message.into() }
 }
 
 /// Writes a grayscale volume as `datatype`. For integer types values are rounded
 /// to nearest and clamped to the type's range (NaN becomes 0); float types store
 /// values as they are (f32 exactly, f64 widened). Never fails on values.
-pub fn write_gray(
-    path: impl AsRef<Path>,
-    volume: &GrayVolume,
-    datatype: VoxelType,
-) -> Result<(), VolumeError> {
+pub fn write_gray(path: impl AsRef<Path>, volume: &GrayVolume, datatype: VoxelType) -> Result<(), VolumeError> {
     write_scalar(path, volume, datatype)
 }
 
@@ -41,44 +34,23 @@ pub fn write_scalar<T: Copy + Sync + Into<f64>>(
     datatype: VoxelType,
 ) -> Result<(), VolumeError> {
     let bytes = encode_gray(path.as_ref(), volume.data(), datatype)?;
-    write_file(
-        path.as_ref(),
-        volume.geometry(),
-        datatype,
-        Frames::ONE,
-        &bytes,
-    )
+    write_file(path.as_ref(), volume.geometry(), datatype, Frames::ONE, &bytes)
 }
 
 /// Writes a label map as `datatype`; a label that does not fit the type
 /// (e.g. 300 as U8) is an error naming the voxel, nothing is written then.
-pub fn write_labels(
-    path: impl AsRef<Path>,
-    labels: &LabelVolume,
-    datatype: VoxelType,
-) -> Result<(), VolumeError> {
+pub fn write_labels(path: impl AsRef<Path>, labels: &LabelVolume, datatype: VoxelType) -> Result<(), VolumeError> {
     let path = path.as_ref();
     let bytes = encode(labels.data(), datatype, true, f64::from).map_err(|(n, v)| {
         let [i, j, k] = labels.geometry().ijk(n);
-        file_error(
-            path,
-            format!(
-                "label {v} at voxel ({i}, {j}, {k}) does not fit the output datatype {datatype:?}"
-            ),
-        )
+        file_error(path, format!("label {v} at voxel ({i}, {j}, {k}) does not fit the output datatype {datatype:?}"))
     })?;
     write_file(path, labels.geometry(), datatype, Frames::ONE, &bytes)
 }
 
 /// Writes a binary mask as uint8, values unchanged.
 pub fn write_binary(path: impl AsRef<Path>, mask: &BinaryVolume) -> Result<(), VolumeError> {
-    write_file(
-        path.as_ref(),
-        mask.geometry(),
-        VoxelType::U8,
-        Frames::ONE,
-        mask.data(),
-    )
+    write_file(path.as_ref(), mask.geometry(), VoxelType::U8, Frames::ONE, mask.data())
 }
 
 /// Writes a 4D file (e.g. a cine) from frames on one grid, stored as `datatype`
@@ -90,31 +62,24 @@ pub fn write_gray_frames(
     frame_interval_s: f64,
 ) -> Result<(), VolumeError> {
     let path = path.as_ref();
-    let first = frames
-        .first()
-        .ok_or_else(|| VolumeError::Invalid("no frames to write".into()))?;
-    if let Some(n) = frames
-        .iter()
-        .position(|f| !f.geometry().same_grid(first.geometry(), GRID_TOLERANCE_MM))
-    {
-        return Err(VolumeError::GridMismatch(format!(
-            "{}: frame {n} is not on the grid of frame 0",
-            path.display()
-        )));
+    let first = frames.first().ok_or_else(|| VolumeError::Invalid("no frames to write".into()))?;
+    if let Some(n) = frames.iter().position(|f| !f.geometry().same_grid(first.geometry(), GRID_TOLERANCE_MM)) {
+        return Err(VolumeError::GridMismatch(format!("{}: frame {n} is not on the grid of frame 0", path.display())));
     }
     let mut bytes = Vec::new();
     for frame in frames {
         bytes.extend(encode_gray(path, frame.data(), datatype)?);
     }
-    let count = Frames {
-        count: frames.len(),
-        interval: frame_interval_s,
-    };
+    let count = Frames { count: frames.len(), interval: frame_interval_s };
     write_file(path, first.geometry(), datatype, count, &bytes)
 }
 
 /// Gray values as stored: rounded and clamped for integer types, NaN → 0.
-fn encode_gray<T: Copy + Sync + Into<f64>>(path: &Path, values: &[T], datatype: VoxelType) -> Result<Vec<u8>, VolumeError> {
+fn encode_gray<T: Copy + Sync + Into<f64>>(
+    path: &Path,
+    values: &[T],
+    datatype: VoxelType,
+) -> Result<Vec<u8>, VolumeError> {
     let float = datatype.is_float();
     let to_stored = |v: T| match v.into() {
         v if float => v,
@@ -133,10 +98,7 @@ pub(crate) struct Frames {
 }
 
 impl Frames {
-    pub const ONE: Frames = Frames {
-        count: 1,
-        interval: 0.0,
-    };
+    pub const ONE: Frames = Frames { count: 1, interval: 0.0 };
 }
 
 /// Little-endian bytes of `values` as `datatype`, via `to_stored`. Integer types
@@ -203,18 +165,10 @@ pub(crate) fn build_header(
     if frames.count > 1 {
         dim[0] = 4;
     }
-    let sizes = [
-        geometry.dims[0],
-        geometry.dims[1],
-        geometry.dims[2],
-        frames.count,
-    ];
+    let sizes = [geometry.dims[0], geometry.dims[1], geometry.dims[2], frames.count];
     for (axis, &d) in sizes.iter().enumerate() {
         if d > i16::MAX as usize {
-            return Err(file_error(
-                path,
-                format!("dimension {d} of axis {axis} exceeds the NIfTI-1 limit 32767"),
-            ));
+            return Err(file_error(path, format!("dimension {d} of axis {axis} exceeds the NIfTI-1 limit 32767")));
         }
         dim[axis + 1] = d as u16;
     }
@@ -226,16 +180,7 @@ pub(crate) fn build_header(
         dim,
         datatype: datatype.code(),
         bitpix: (datatype.bytes() * 8) as i16,
-        pixdim: [
-            qfac as f32,
-            s.x as f32,
-            s.y as f32,
-            s.z as f32,
-            frames.interval as f32,
-            0.0,
-            0.0,
-            0.0,
-        ],
+        pixdim: [qfac as f32, s.x as f32, s.y as f32, s.z as f32, frames.interval as f32, 0.0, 0.0, 0.0],
         vox_offset: 352.0,
         scl_slope: 1.0,
         scl_inter: 0.0,
@@ -267,18 +212,14 @@ pub(crate) fn header_bytes(h: &NiftiHeader) -> Vec<u8> {
     b.extend_from_slice(&h.session_error.to_le_bytes());
     b.push(h.regular);
     b.push(h.dim_info);
-    h.dim
-        .iter()
-        .for_each(|d| b.extend_from_slice(&d.to_le_bytes()));
+    h.dim.iter().for_each(|d| b.extend_from_slice(&d.to_le_bytes()));
     for v in [h.intent_p1, h.intent_p2, h.intent_p3] {
         b.extend_from_slice(&v.to_le_bytes());
     }
     for v in [h.intent_code, h.datatype, h.bitpix, h.slice_start] {
         b.extend_from_slice(&v.to_le_bytes());
     }
-    h.pixdim
-        .iter()
-        .for_each(|v| b.extend_from_slice(&v.to_le_bytes()));
+    h.pixdim.iter().for_each(|v| b.extend_from_slice(&v.to_le_bytes()));
     for v in [h.vox_offset, h.scl_slope, h.scl_inter] {
         b.extend_from_slice(&v.to_le_bytes());
     }
@@ -297,19 +238,11 @@ pub(crate) fn header_bytes(h: &NiftiHeader) -> Vec<u8> {
     b.extend_from_slice(&h.aux_file);
     b.extend_from_slice(&h.qform_code.to_le_bytes());
     b.extend_from_slice(&h.sform_code.to_le_bytes());
-    for v in [
-        h.quatern_b,
-        h.quatern_c,
-        h.quatern_d,
-        h.quatern_x,
-        h.quatern_y,
-        h.quatern_z,
-    ] {
+    for v in [h.quatern_b, h.quatern_c, h.quatern_d, h.quatern_x, h.quatern_y, h.quatern_z] {
         b.extend_from_slice(&v.to_le_bytes());
     }
     for row in [h.srow_x, h.srow_y, h.srow_z] {
-        row.iter()
-            .for_each(|v| b.extend_from_slice(&v.to_le_bytes()));
+        row.iter().for_each(|v| b.extend_from_slice(&v.to_le_bytes()));
     }
     b.extend_from_slice(&h.intent_name);
     b.extend_from_slice(&h.magic);
@@ -319,9 +252,7 @@ pub(crate) fn header_bytes(h: &NiftiHeader) -> Vec<u8> {
 }
 
 fn is_gz(path: &Path) -> bool {
-    path.file_name()
-        .map(|n| n.to_string_lossy().to_ascii_lowercase().ends_with(".gz"))
-        .unwrap_or(false)
+    path.file_name().map(|n| n.to_string_lossy().to_ascii_lowercase().ends_with(".gz")).unwrap_or(false)
 }
 
 /// Header + data into a temporary file beside `path`, then renamed over it.
@@ -332,21 +263,12 @@ fn write_file(
     frames: Frames,
     data: &[u8],
 ) -> Result<(), VolumeError> {
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().to_ascii_lowercase())
-        .unwrap_or_default();
+    let name = path.file_name().map(|n| n.to_string_lossy().to_ascii_lowercase()).unwrap_or_default();
     if !(name.ends_with(".nii") || name.ends_with(".nii.gz")) {
-        return Err(file_error(
-            path,
-            "output file name must end in .nii or .nii.gz",
-        ));
+        return Err(file_error(path, "output file name must end in .nii or .nii.gz"));
     }
     let header = header_bytes(&build_header(path, geometry, datatype, frames)?);
-    let io = |source: std::io::Error| VolumeError::Io {
-        path: path.to_path_buf(),
-        source,
-    };
+    let io = |source: std::io::Error| VolumeError::Io { path: path.to_path_buf(), source };
     vt_atomic_file::write_with(path, |file| {
         if is_gz(path) {
             let mut gz = GzEncoder::new(file, Compression::new(6));
