@@ -6,9 +6,11 @@ use anyhow::Result;
 
 use super::print_json;
 
-/// Validate a case manifest: files exist and parse, image and segmentation grids match,
-/// every leaflet label is present and mapped, 4D frame indices are in range.
-/// Prints a summary (grids, label voxel counts, defaults applied, warnings).
+/// Validate a case before running it.
+///
+/// Files exist and parse, image and segmentation grids match, every leaflet label is
+/// present and mapped, 4D frame indices are in range. Prints a summary (grids, label
+/// voxel counts, thickness and pressure with defaults applied, warnings).
 #[derive(clap::Args)]
 pub struct Args {
     /// The case manifest (case.yaml).
@@ -23,7 +25,7 @@ pub fn run(args: Args) -> Result<()> {
     if args.json {
         print_json(&summary)
     } else {
-        print!("{summary}");
+        println!("{summary}");
         Ok(())
     }
 }

@@ -7,9 +7,10 @@ use vt_volume::VoxelType;
 
 use super::{file_kind, FileKind};
 
-/// Convert a NIfTI volume (data type, compression by extension, one frame of a 4D file)
-/// or a mesh (.vtk/.vtp/.ply/.stl/.obj in; .vtk or .vtp out).
+/// Convert a volume or a mesh to another format or data type.
 ///
+/// Volumes: data type, compression by extension (.nii.gz), one frame of a 4D file.
+/// Meshes: .vtk/.vtp/.ply/.stl/.obj in; .vtk or .vtp out.
 /// Volumes are written with sform = qform (code 1) and no header text fields.
 #[derive(clap::Args)]
 pub struct Args {
@@ -27,6 +28,10 @@ pub struct Args {
     /// Write a .vtk mesh as ASCII instead of binary.
     #[arg(long)]
     ascii: bool,
+    /// Write a .vtk mesh as an UNSTRUCTURED_GRID of triangles instead of POLYDATA
+    /// (for readers such as meshio that do not take PolyData).
+    #[arg(long)]
+    unstructured_grid: bool,
 }
 
 fn parse_voxel_type(s: &str) -> Result<VoxelType, String> {
@@ -64,12 +69,22 @@ fn convert_volume(args: &Args) -> Result<()> {
 }
 
 fn convert_mesh(args: &Args) -> Result<()> {
+    use vt_mesh::MeshFormat;
     let mesh = vt_mesh::read_mesh(&args.input)?;
     let is_vtk = args.output.extension().is_some_and(|e| e.eq_ignore_ascii_case("vtk"));
-    if args.ascii && is_vtk {
-        vt_mesh::write_mesh(&args.output, &mesh, vt_mesh::MeshFormat::VtkAscii)
-    } else {
-        vt_mesh::write_mesh_auto(&args.output, &mesh)
+    if !is_vtk && (args.ascii || args.unstructured_grid) {
+        bail!("--ascii and --unstructured-grid apply to .vtk output only, not {}", args.output.display());
+    }
+    let format = match (is_vtk, args.ascii, args.unstructured_grid) {
+        (false, ..) => None,
+        (true, false, false) => Some(MeshFormat::VtkBinary),
+        (true, true, false) => Some(MeshFormat::VtkAscii),
+        (true, false, true) => Some(MeshFormat::VtkGridBinary),
+        (true, true, true) => Some(MeshFormat::VtkGridAscii),
+    };
+    match format {
+        Some(f) => vt_mesh::write_mesh(&args.output, &mesh, f),
+        None => vt_mesh::write_mesh_auto(&args.output, &mesh),
     }
     .with_context(|| format!("writing {}", args.output.display()))
 }

@@ -7,8 +7,10 @@ use serde_json::{json, Value};
 
 use super::{file_kind, print_json, FileKind};
 
-/// Show the header of a NIfTI volume (grid, voxel → RAS affine, data type, frames)
-/// or the summary of a mesh (counts per leaflet, edge lengths, triangle quality, boundaries).
+/// Show what a NIfTI volume or a mesh file holds.
+///
+/// Volumes: grid, voxel → RAS affine, data type, frames, scaling. Meshes: counts per
+/// leaflet, edge lengths, triangle quality, boundary loops and their lengths by tag.
 #[derive(clap::Args)]
 pub struct Args {
     /// A NIfTI volume (.nii, .nii.gz) or a mesh (.vtk, .vtp, .ply, .stl, .obj).

@@ -7,9 +7,10 @@ use anyhow::{bail, Context, Result};
 
 use super::print_json;
 
-/// Compare two label maps on the same grid: symmetric mean surface distance (mm),
-/// HD95 (mm), Hausdorff (mm) and Dice, for all leaflets together and per leaflet.
+/// Compare two segmentations: MSD, HD95, Hausdorff (mm) and Dice.
 ///
+/// Both label maps must be on the same grid. Reported for all leaflets together and
+/// per leaflet.
 /// Definitions are those of DeepMind's surface-distance package: surfel-area-weighted
 /// distances between the two boundaries; msd = mean of the two directed means.
 #[derive(clap::Args)]

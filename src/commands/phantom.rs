@@ -8,9 +8,10 @@ use vt_case::Modality;
 use vt_observe::Observer;
 use vt_phantom::{Age, CaseSpec, ImageSize, ValveType};
 
-/// Generate a phantom case: open and closed images, leaflet label maps, case.yaml,
-/// and truth/ (mid-surfaces with (u, v) correspondence, exact strain, root motion).
+/// Generate a synthetic valve case with exact ground truth.
 ///
+/// Writes open and closed images, leaflet label maps, case.yaml, and truth/
+/// (mid-surfaces with (u, v) correspondence, exact strain, root motion).
 /// Valves follow the parametric model of PHANTOM.md §2; images look like TEE
 /// (speckle, dropout, uint8, 0.6 mm) or CT (HU, correlated noise, motion blur, int16).
 /// The same seed gives the same bytes.

@@ -61,6 +61,21 @@ def test_our_formats_read_identically_in_vtk(tmp_path, tav_case, fmt):
         np.testing.assert_array_equal(cd1[name], cd0[name])
 
 
+@pytest.mark.parametrize("ascii_file", [False, True])
+def test_unstructured_grid_output_opens_in_meshio_with_arrays(tmp_path, tav_case, ascii_file):
+    src = tav_case / "truth" / "open_midsurface.vtk"
+    out = tmp_path / "grid.vtk"
+    run("convert", src, out, "--unstructured-grid", *(["--ascii"] if ascii_file else []))
+    ref_points, ref_tris, ref_pd, ref_cd = read_vtk(src)
+    m = meshio.read(str(out))
+    np.testing.assert_array_equal(m.points, ref_points)
+    np.testing.assert_array_equal(m.get_cells_type("triangle"), ref_tris)
+    for name in ("u", "v", "boundary"):
+        np.testing.assert_array_equal(np.ravel(m.point_data[name]), np.ravel(ref_pd[name]))
+    for name in ("leaflet", "truth_areal_strain"):
+        np.testing.assert_array_equal(np.ravel(m.cell_data[name][0]), np.ravel(ref_cd[name]))
+
+
 def vtk_tetra_surface():
     pts = np.array([[0, 0, 0], [1.5, 0, 0], [0, 2.0, 0], [0, 0, 2.5]], float)
     tris = np.array([[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]])
