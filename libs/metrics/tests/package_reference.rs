@@ -6,6 +6,9 @@ use approx::assert_relative_eq;
 use vt_metrics::{agreement_of_masks, surface_distances};
 use vt_volume::{BinaryVolume, Geometry, Volume};
 
+mod common;
+use common::blob;
+
 fn empty(dims: [usize; 3], spacing: [f64; 3]) -> BinaryVolume {
     Volume::filled(Geometry::new(dims, spacing, [0.0; 3]).unwrap(), 0u8)
 }
@@ -56,23 +59,8 @@ fn two_half_volumes_shifted_by_one_voxel() {
 fn irregular_anisotropic_blobs_match_the_package() {
     let dims = [40, 36, 32];
     let spacing = [0.4, 0.4, 0.5];
-    let blob = |c: [f64; 3], r: [f64; 3]| {
-        let g = Geometry::new(dims, spacing, [0.0; 3]).unwrap();
-        let mut data = Vec::with_capacity(g.len());
-        for k in 0..dims[2] {
-            for j in 0..dims[1] {
-                for i in 0..dims[0] {
-                    let p = [i as f64 * spacing[0], j as f64 * spacing[1], k as f64 * spacing[2]];
-                    let rr: f64 = (0..3).map(|a| ((p[a] - c[a]) / r[a]).powi(2)).sum();
-                    let ripple = 0.15 * (3.0 * p[0]).sin() * (2.0 * p[1]).cos();
-                    data.push(u8::from(rr < 1.0 + ripple));
-                }
-            }
-        }
-        Volume::from_vec(g, data).unwrap()
-    };
-    let a = blob([8.0, 7.0, 8.0], [5.0, 5.5, 6.0]);
-    let b = blob([8.5, 7.2, 7.6], [5.3, 5.0, 6.2]);
+    let a = blob(dims, spacing, [8.0, 7.0, 8.0], [5.0, 5.5, 6.0]);
+    let b = blob(dims, spacing, [8.5, 7.2, 7.6], [5.3, 5.0, 6.2]);
     let r = agreement_of_masks(&a, &b).unwrap();
     assert_eq!((r.voxels_a, r.voxels_b), (8677, 8618));
     assert_relative_eq!(r.mean_a_to_b_mm, 0.24877127277000896, epsilon = 1e-9);
