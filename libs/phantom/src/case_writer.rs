@@ -18,7 +18,7 @@ use crate::imaging::{render_ct, render_tee, CtParams, ImagingError, TeeParams};
 use crate::leaflet::ValveState;
 use crate::params::{Age, ValveType};
 use crate::phantom::{Phantom, PhantomError, PhantomSpec};
-use crate::preview::{preview_image, write_png, RgbImage};
+use crate::preview::{preview_image, stack_vertically, upscale, write_png};
 use crate::state_anatomy::StateAnatomy;
 use crate::truth::StrainTruth;
 
@@ -364,23 +364,8 @@ pub fn write_case_preview(case_dir: &Path, png: &Path) -> Result<(), CaseWriteEr
         let overlays: Vec<(&LabelVolume, [u8; 3])> = seg.iter().map(|s| (s, [255, 80, 40])).collect();
         rows.push(preview_image(&image, &overlays, window).map_err(CaseWriteError::Preview)?);
     }
-    write_png(&stack_vertically(&rows), png).map_err(CaseWriteError::Preview)
-}
-
-/// Stacks previews top to bottom, left-aligned, on black, with a 4-pixel gap.
-fn stack_vertically(rows: &[RgbImage]) -> RgbImage {
-    const GAP: usize = 4;
-    let width = rows.iter().map(|r| r.width).max().unwrap_or(0);
-    let height = rows.iter().map(|r| r.height).sum::<usize>() + GAP * rows.len().saturating_sub(1);
-    let mut pixels = vec![0u8; 3 * width * height];
-    let mut top = 0;
-    for r in rows {
-        for y in 0..r.height {
-            let src = &r.pixels[3 * y * r.width..3 * (y + 1) * r.width];
-            let start = 3 * (top + y) * width;
-            pixels[start..start + src.len()].copy_from_slice(src);
-        }
-        top += r.height + GAP;
-    }
-    RgbImage { width, height, pixels }
+    let stacked = stack_vertically(&rows);
+    // Small test grids give panels of ~50 pixels: enlarge to at least ~600 pixels wide.
+    let factor = (600 / stacked.width.max(1)).max(1);
+    write_png(&upscale(&stacked, factor), png).map_err(CaseWriteError::Preview)
 }

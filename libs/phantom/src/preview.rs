@@ -202,6 +202,37 @@ pub fn write_png(img: &RgbImage, path: &Path) -> Result<(), ImagingError> {
     vt_atomic_file::write_bytes(path, &encoded).map_err(|e| fail(e.to_string()))
 }
 
+/// Stacks previews top to bottom, left-aligned, on black, with a 4-pixel gap.
+pub fn stack_vertically(rows: &[RgbImage]) -> RgbImage {
+    const GAP: usize = 4;
+    let width = rows.iter().map(|r| r.width).max().unwrap_or(0);
+    let height = rows.iter().map(|r| r.height).sum::<usize>() + GAP * rows.len().saturating_sub(1);
+    let mut pixels = vec![0u8; 3 * width * height];
+    let mut top = 0;
+    for r in rows {
+        for y in 0..r.height {
+            let src = &r.pixels[3 * y * r.width..3 * (y + 1) * r.width];
+            let start = 3 * (top + y) * width;
+            pixels[start..start + src.len()].copy_from_slice(src);
+        }
+        top += r.height + GAP;
+    }
+    RgbImage { width, height, pixels }
+}
+
+/// Enlarges an image by an integer factor (each pixel becomes a factor × factor block).
+pub fn upscale(img: &RgbImage, factor: usize) -> RgbImage {
+    let factor = factor.max(1);
+    let (width, height) = (img.width * factor, img.height * factor);
+    let mut pixels = Vec::with_capacity(3 * width * height);
+    for y in 0..height {
+        for x in 0..width {
+            pixels.extend_from_slice(&img.pixel(x / factor, y / factor));
+        }
+    }
+    RgbImage { width, height, pixels }
+}
+
 #[cfg(test)]
 #[path = "preview_tests.rs"]
 mod tests;

@@ -68,3 +68,18 @@ fn writes_a_png_atomically_and_rejects_bad_input() {
     let other = LabelVolume::filled(Geometry::new([20, 30, 10], [1.0; 3], [0.0; 3]).unwrap(), 0);
     assert!(matches!(preview_image(&image, &[(&other, [1, 2, 3])], (0.0, 1.0)), Err(ImagingError::Grid(_))));
 }
+
+#[test]
+fn stacking_and_upscaling_keep_every_pixel() {
+    let a = RgbImage { width: 2, height: 1, pixels: vec![10, 20, 30, 40, 50, 60] };
+    let b = RgbImage { width: 1, height: 2, pixels: vec![1, 2, 3, 4, 5, 6] };
+    let s = stack_vertically(&[a, b]);
+    assert_eq!((s.width, s.height), (2, 1 + 4 + 2));
+    assert_eq!(
+        (s.pixel(1, 0), s.pixel(0, 5), s.pixel(0, 6), s.pixel(1, 5)),
+        ([40, 50, 60], [1, 2, 3], [4, 5, 6], [0; 3])
+    );
+    let u = upscale(&s, 3);
+    assert_eq!((u.width, u.height), (6, 21));
+    assert_eq!((u.pixel(5, 2), u.pixel(3, 0), u.pixel(0, 20)), ([40, 50, 60], [40, 50, 60], [4, 5, 6]));
+}
