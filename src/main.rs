@@ -37,6 +37,8 @@ enum Command {
     Metrics(commands::metrics::Args),
     Info(commands::info::Args),
     Convert(commands::convert::Args),
+    Register(commands::register::Args),
+    Greedy(commands::greedy::Args),
 }
 
 fn main() -> ExitCode {
@@ -48,6 +50,8 @@ fn main() -> ExitCode {
         Command::Metrics(a) => commands::metrics::run(a),
         Command::Info(a) => commands::info::run(a),
         Command::Convert(a) => commands::convert::run(a),
+        Command::Register(a) => commands::register::run(a, &bars),
+        Command::Greedy(a) => commands::greedy::run(a, &bars),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

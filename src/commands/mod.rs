@@ -2,9 +2,13 @@
 
 pub mod check;
 pub mod convert;
+pub mod greedy;
+mod greedy_args;
 pub mod info;
 pub mod metrics;
 pub mod phantom;
+pub mod register;
+mod registration_steps;
 
 use std::path::Path;
 

@@ -27,8 +27,8 @@ mod volume;
 pub use distance::{distance_transform, signed_distance};
 pub use geometry::{Geometry, GRID_TOLERANCE_MM};
 pub use nifti_io::{
-    read_gray, read_gray_f64, read_header, read_labels, write_binary, write_gray, write_gray_frames, write_labels,
-    write_scalar, GeometrySource, NiftiInfo, VoxelType,
+    read_gray, read_gray_f64, read_header, read_labels, read_vector3, write_binary, write_gray, write_gray_frames,
+    write_labels, write_scalar, write_vector3, GeometrySource, NiftiInfo, VoxelType,
 };
 pub use resample::{resample_linear, resample_nearest};
 pub use smooth::{gaussian_smooth, Sigma, Smoothable};

@@ -6,6 +6,7 @@
 
 mod header;
 mod read;
+mod vector;
 mod write;
 
 #[cfg(test)]
@@ -13,4 +14,5 @@ mod tests;
 
 pub use header::{GeometrySource, NiftiInfo, VoxelType, MAX_VOXELS};
 pub use read::{read_gray, read_gray_f64, read_header, read_labels};
+pub use vector::{read_vector3, write_vector3};
 pub use write::{write_binary, write_gray, write_gray_frames, write_labels, write_scalar};

@@ -1,0 +1,209 @@
+//! Affine / rigid registration (Greedy `-a`, GREEDY_NOTES §1.6): multi-resolution, L-BFGS
+//! capped at `iterations[level]` metric + gradient evaluations, analytic gradient w.r.t.
+//! the physical-space parameters. The moving image keeps its own pyramid (it is not
+//! resampled to the fixed grid); the transform is carried between levels as the RAS matrix.
+
+use nalgebra::{Matrix3, Matrix4, Point3, Vector3};
+use rayon::prelude::*;
+use vt_observe::{Observer, Stage};
+use vt_transform::Affine;
+use vt_volume::{Geometry, GrayVolume};
+
+use crate::grid::{ordered_sum, sample_with_gradient, Image};
+use crate::lbfgs::{minimize, LbfgsSettings};
+use crate::metric::evaluate;
+use crate::pyramid::{downsample, downsample_mask, pyramid_factors};
+use crate::rigid::AffineModel;
+use crate::{AffineInit, AffineParams, Metric, RegistrationError};
+
+/// What one pyramid level did.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LevelReport {
+    /// Downsampling factor of the level.
+    pub factor: usize,
+    /// Metric evaluations (affine) or iterations (deformable) actually run.
+    pub iterations: usize,
+    /// Cost at the end of the level (lower is better; NCC: −mean signed squared correlation).
+    pub final_cost: f64,
+    /// The convergence criterion ended the level before its iteration count.
+    pub converged_early: bool,
+}
+
+/// The result of [`register_affine`].
+#[derive(Debug, Clone)]
+pub struct AffineResult {
+    /// Fixed RAS point → moving RAS point (Greedy's `.mat`).
+    pub transform: Affine,
+    pub levels: Vec<LevelReport>,
+}
+
+/// Greedy's image centre: world position of the continuous voxel index `size / 2`.
+fn greedy_center(g: &Geometry) -> Point3<f64> {
+    g.voxel_to_world(&Point3::new(g.dims[0] as f64 / 2.0, g.dims[1] as f64 / 2.0, g.dims[2] as f64 / 2.0))
+}
+
+/// The starting RAS matrix for `init`.
+pub(crate) fn initial_matrix(init: &AffineInit, fixed: &Geometry, moving: &Geometry) -> Matrix4<f64> {
+    match init {
+        AffineInit::Identity => Matrix4::identity(),
+        AffineInit::ImageCenters => {
+            let t = greedy_center(moving) - greedy_center(fixed);
+            Matrix4::new_translation(&t)
+        }
+        AffineInit::Matrix(rows) => Matrix4::from_fn(|r, c| rows[r][c]),
+    }
+}
+
+/// One pyramid level of the problem.
+struct AffineLevel<'a> {
+    fixed: &'a Image,
+    fixed_geometry: &'a Geometry,
+    moving: &'a Image,
+    moving_geometry: &'a Geometry,
+    mask: Option<&'a [f64]>,
+    metric: &'a Metric,
+}
+
+impl AffineLevel<'_> {
+    /// Cost and (∂C/∂A with lever arm X − c, ∂C/∂b) for the world map X ↦ A X + b.
+    fn cost_and_gradient(
+        &self,
+        a: &Matrix3<f64>,
+        b: &Vector3<f64>,
+        c: &Vector3<f64>,
+    ) -> (f64, Matrix3<f64>, Vector3<f64>) {
+        let (lf, of) = (self.fixed_geometry.linear(), self.fixed_geometry.origin);
+        let mg = self.moving_geometry;
+        let lm_inv = mg.linear().try_inverse().unwrap_or_else(Matrix3::identity);
+        // Fixed voxel → moving voxel: y = Q x + q.
+        let q_lin = lm_inv * a * lf;
+        let q_off = lm_inv * (a * of + b - mg.origin);
+        let dims = self.fixed.dims;
+        let samples: Vec<(f64, Vector3<f64>)> = (0..self.fixed.data.len())
+            .into_par_iter()
+            .with_min_len(256)
+            .map(|n| {
+                let [i, j, k] = crate::grid::ijk(dims, n);
+                let y = q_lin * Vector3::new(i as f64, j as f64, k as f64) + q_off;
+                sample_with_gradient(self.moving, &y)
+            })
+            .collect();
+        let m: Vec<f64> = samples.par_iter().map(|s| s.0).collect();
+        let e = evaluate(self.metric, dims, &self.fixed.data, &m, self.mask);
+        let lm_inv_t = lm_inv.transpose();
+        let sums = ordered_sum::<12>(m.len(), |n| {
+            let w = e.dcost_dm[n];
+            if w == 0.0 {
+                return [0.0; 12];
+            }
+            let [i, j, k] = crate::grid::ijk(dims, n);
+            let x = lf * Vector3::new(i as f64, j as f64, k as f64) + of - c;
+            let g = lm_inv_t * samples[n].1 * w;
+            let mut out = [0.0; 12];
+            for r in 0..3 {
+                for col in 0..3 {
+                    out[3 * r + col] = g[r] * x[col];
+                }
+                out[9 + r] = g[r];
+            }
+            out
+        });
+        (e.cost, Matrix3::from_row_slice(&sums[0..9]), Vector3::new(sums[9], sums[10], sums[11]))
+    }
+}
+
+fn check_mask(mask: &GrayVolume, fixed: &Geometry) -> Result<(), RegistrationError> {
+    if !mask.geometry().same_grid(fixed, vt_volume::GRID_TOLERANCE_MM) {
+        return Err(RegistrationError::Grid {
+            what: "fixed mask",
+            message: format!("grid {:?} differs from the fixed image grid {:?}", mask.geometry().dims, fixed.dims),
+        });
+    }
+    if !mask.data().iter().any(|v| *v >= 0.5) {
+        return Err(RegistrationError::EmptyMask { what: "fixed mask", detail: String::new() });
+    }
+    Ok(())
+}
+
+/// Registers `moving` to `fixed` with an affine / similarity / rigid transform.
+/// `fixed_mask` (same grid as `fixed`, voxels ≥ 0.5 count) restricts the metric.
+/// Reports per evaluation the cost as `Value { name: "cost level L", .. }` and each level
+/// start as `Value { name: "level", iteration: L, value: factor }` in stage "affine".
+pub fn register_affine(
+    fixed: &GrayVolume,
+    moving: &GrayVolume,
+    fixed_mask: Option<&GrayVolume>,
+    params: &AffineParams,
+    observer: &dyn Observer,
+) -> Result<AffineResult, RegistrationError> {
+    params.validate()?;
+    if let Some(mask) = fixed_mask {
+        check_mask(mask, fixed.geometry())?;
+    }
+    let stage = Stage::start(observer, "affine", params.iterations.len() as u64);
+    let mut current = initial_matrix(&params.init, fixed.geometry(), moving.geometry());
+    let mut levels = Vec::new();
+    let factors = pyramid_factors(params.iterations.len());
+    for (l, (&factor, &max_evaluations)) in factors.iter().zip(&params.iterations).enumerate() {
+        stage.value("level", l as u64, factor as f64);
+        let f_level = downsample(fixed, factor)?;
+        let m_level = downsample(moving, factor)?;
+        let mask_level = fixed_mask.map(|m| downsample_mask(m, factor)).transpose()?;
+        let fixed_img = Image::from_f32(f_level.geometry().dims, f_level.data());
+        let moving_img = Image::from_f32(m_level.geometry().dims, m_level.data());
+        let mask_data: Option<Vec<f64>> = mask_level.map(|m| m.data().iter().map(|&v| v as f64).collect());
+        let problem = AffineLevel {
+            fixed: &fixed_img,
+            fixed_geometry: f_level.geometry(),
+            moving: &moving_img,
+            moving_geometry: m_level.geometry(),
+            mask: mask_data.as_deref(),
+            metric: &params.metric,
+        };
+        let model = level_model(params, &current, f_level.geometry());
+        let cost_name = format!("cost level {l}");
+        let mut evaluations = 0u64;
+        let mut objective = |p: &[f64]| -> (f64, Vec<f64>) {
+            let (a, b) = model.matrix(p);
+            let (cost, g_a, g_t) = problem.cost_and_gradient(&a, &b, &model.c);
+            stage.value(&cost_name, evaluations, cost);
+            evaluations += 1;
+            (cost, model.chain(p, &g_a, &g_t))
+        };
+        let settings = LbfgsSettings {
+            memory: params.lbfgs_memory,
+            max_evaluations,
+            gradient_tolerance: params.gradient_tolerance,
+            cost_tolerance: params.cost_tolerance,
+        };
+        let outcome = minimize(&mut objective, &vec![0.0; model.n_params()], &settings);
+        if outcome.evaluations > 0 {
+            let (a, b) = model.matrix(&outcome.x);
+            current = Matrix4::identity();
+            current.fixed_view_mut::<3, 3>(0, 0).copy_from(&a);
+            current.fixed_view_mut::<3, 1>(0, 3).copy_from(&b);
+        }
+        levels.push(LevelReport {
+            factor,
+            iterations: outcome.evaluations,
+            final_cost: outcome.cost,
+            converged_early: outcome.evaluations < max_evaluations,
+        });
+        stage.progress(l as u64 + 1);
+    }
+    Ok(AffineResult { transform: Affine { matrix: current }, levels })
+}
+
+/// The parameterisation about the current matrix, scaled for the level grid.
+fn level_model(params: &AffineParams, current: &Matrix4<f64>, g: &Geometry) -> AffineModel {
+    let m0: Matrix3<f64> = current.fixed_view::<3, 3>(0, 0).into_owned();
+    let b0: Vector3<f64> = current.fixed_view::<3, 1>(0, 3).into_owned();
+    let c = g.center().coords;
+    let spacing = g.spacing.mean();
+    let radius = 0.5 * (0..3).map(|a| g.dims[a] as f64 * g.spacing[a]).sum::<f64>() / 3.0;
+    AffineModel { dof: params.dof, m0, c, c0: m0 * c + b0, kappa: spacing / radius.max(spacing), tscale: spacing }
+}
+
+#[cfg(test)]
+#[path = "affine_tests.rs"]
+mod tests;

@@ -1,0 +1,281 @@
+//! Deformable registration with Greedy's scheme (GREEDY_NOTES §1.2–1.4), in voxel units of
+//! each pyramid level's fixed grid. The moving image is first resampled onto the fixed grid
+//! through the initial affine (Greedy `-it`), so the result `u` composes as
+//! `ψ(x) = A(x + u(x))` (the warp acts first).
+
+use nalgebra::{Matrix3, Point3, Vector3};
+use rayon::prelude::*;
+use vt_observe::{Observer, Stage};
+use vt_transform::{Affine, DisplacementField};
+use vt_volume::{Geometry, GrayVolume, GRID_TOLERANCE_MM};
+
+use crate::grid::{compose, ijk, max_norm, sample_field, sample_with_gradient, smooth_field, Field, Image};
+use crate::metric::evaluate;
+use crate::pyramid::{downsample, downsample_mask, pyramid_factors};
+use crate::svf::{exp_root, lie_bracket};
+use crate::{DeformableMode, DeformableParams, LevelReport, RegistrationError};
+
+/// The images of a deformable registration. Masks: voxels ≥ 0.5 count.
+#[derive(Debug, Clone, Copy)]
+pub struct DeformableInputs<'a> {
+    pub fixed: &'a GrayVolume,
+    pub moving: &'a GrayVolume,
+    /// Initial affine, fixed RAS → moving RAS (Greedy `-it`); identity if `None`.
+    pub affine: Option<&'a Affine>,
+    /// On the fixed grid: the metric averages over it (Greedy `-gm`).
+    pub fixed_mask: Option<&'a GrayVolume>,
+    /// On the moving grid: fixed voxels mapped outside it are left out (Greedy `-mm`).
+    pub moving_mask: Option<&'a GrayVolume>,
+}
+
+/// The result of [`register_deformable`], on the fixed grid, RAS mm.
+#[derive(Debug, Clone)]
+pub struct DeformableResult {
+    /// φ(x) = x + u(x); the full fixed → moving map is `affine(φ(x))` (Greedy `-o`).
+    pub warp: DisplacementField,
+    /// Velocity modes: the exact inverse exp(−root), φ⁻¹ (Greedy `-oinv`); `None` in greedy mode.
+    pub inverse: Option<DisplacementField>,
+    /// Velocity modes: the root v / 2^exp_steps (Greedy `-oroot`).
+    pub root: Option<DisplacementField>,
+    pub levels: Vec<LevelReport>,
+}
+
+/// One pyramid level: fixed, moving (already in fixed space), masks, all on `geometry`.
+struct DeformLevel {
+    geometry: Geometry,
+    fixed: Image,
+    moving: Image,
+    fixed_mask: Option<Vec<f64>>,
+    moving_mask: Option<Image>,
+}
+
+/// Resamples `moving` onto the fixed grid through `affine` (trilinear, 0 outside).
+fn to_fixed_space(moving: &GrayVolume, fixed: &Geometry, affine: &Affine) -> Result<GrayVolume, RegistrationError> {
+    let data = (0..fixed.len())
+        .into_par_iter()
+        .with_min_len(256)
+        .map(|n| {
+            let [i, j, k] = fixed.ijk(n);
+            let x = fixed.voxel_to_world(&Point3::new(i as f64, j as f64, k as f64));
+            moving.sample_linear(&affine.apply(&x), 0.0)
+        })
+        .collect();
+    Ok(GrayVolume::from_vec(fixed.clone(), data)?)
+}
+
+fn check_mask(mask: &GrayVolume, grid: &Geometry, what: &'static str) -> Result<(), RegistrationError> {
+    if !mask.geometry().same_grid(grid, GRID_TOLERANCE_MM) {
+        return Err(RegistrationError::Grid {
+            what,
+            message: format!("grid {:?} differs from its image's grid {:?}", mask.geometry().dims, grid.dims),
+        });
+    }
+    if !mask.data().iter().any(|v| *v >= 0.5) {
+        return Err(RegistrationError::EmptyMask { what, detail: String::new() });
+    }
+    Ok(())
+}
+
+fn build_level(
+    inputs: &DeformableInputs,
+    moving_fixed: &GrayVolume,
+    moving_mask_fixed: Option<&GrayVolume>,
+    factor: usize,
+) -> Result<DeformLevel, RegistrationError> {
+    let f = downsample(inputs.fixed, factor)?;
+    let m = downsample(moving_fixed, factor)?;
+    let geometry = f.geometry().clone();
+    let as_f64 = |v: &GrayVolume| v.data().iter().map(|&x| x as f64).collect::<Vec<f64>>();
+    let fixed_mask = inputs.fixed_mask.map(|mask| downsample_mask(mask, factor)).transpose()?.map(|v| as_f64(&v));
+    let moving_mask = moving_mask_fixed
+        .map(|mask| downsample_mask(mask, factor))
+        .transpose()?
+        .map(|v| Image { dims: geometry.dims, data: as_f64(&v) });
+    if fixed_mask.as_ref().is_some_and(|m| !m.iter().any(|v| *v > 0.0)) {
+        return Err(RegistrationError::EmptyMask {
+            what: "fixed mask",
+            detail: format!(" at pyramid factor {factor}"),
+        });
+    }
+    Ok(DeformLevel {
+        fixed: Image::from_f32(geometry.dims, f.data()),
+        moving: Image::from_f32(geometry.dims, m.data()),
+        geometry,
+        fixed_mask,
+        moving_mask,
+    })
+}
+
+/// Moves a voxel-unit field from grid `from` to grid `to` (trilinear in physical space,
+/// vectors converted through mm), as Greedy's level change but exact for any size ratio.
+fn transfer_field(u: &[Vector3<f64>], from: &Geometry, to: &Geometry) -> Field {
+    let lin_from = from.linear();
+    let to_inv = to.linear().try_inverse().unwrap_or_else(Matrix3::identity);
+    (0..to.len())
+        .into_par_iter()
+        .map(|n| {
+            let [i, j, k] = to.ijk(n);
+            let p = from.world_to_voxel(&to.voxel_to_world(&Point3::new(i as f64, j as f64, k as f64)));
+            to_inv * (lin_from * sample_field(u, from.dims, &p.coords))
+        })
+        .collect()
+}
+
+/// Voxel-unit field → RAS mm displacement field on its grid.
+fn to_physical(u: &[Vector3<f64>], g: &Geometry) -> Result<DisplacementField, RegistrationError> {
+    let lin = g.linear();
+    Ok(DisplacementField::from_vec(g.clone(), u.par_iter().map(|v| lin * v).collect())?)
+}
+
+/// Per-iteration work: cost, and the descent force at every voxel (voxel units).
+fn cost_and_force(level: &DeformLevel, phi: &[Vector3<f64>], params: &DeformableParams) -> (f64, Field) {
+    let dims = level.geometry.dims;
+    let samples: Vec<(f64, Vector3<f64>, f64)> =
+        (0..phi.len())
+            .into_par_iter()
+            .with_min_len(256)
+            .map(|n| {
+                let [i, j, k] = ijk(dims, n);
+                let p = Vector3::new(i as f64, j as f64, k as f64) + phi[n];
+                let (m, grad) = sample_with_gradient(&level.moving, &p);
+                let inside_moving_mask = level.moving_mask.as_ref().map_or(1.0, |mm| {
+                    if sample_with_gradient(mm, &p).0 >= 0.5 {
+                        1.0
+                    } else {
+                        0.0
+                    }
+                });
+                let w = level.fixed_mask.as_ref().map_or(1.0, |f| f[n]) * inside_moving_mask;
+                (m, grad, w)
+            })
+            .collect();
+    let m: Vec<f64> = samples.par_iter().map(|s| s.0).collect();
+    let masked = level.fixed_mask.is_some() || level.moving_mask.is_some();
+    let mask: Option<Vec<f64>> = masked.then(|| samples.par_iter().map(|s| s.2).collect());
+    let e = evaluate(&params.metric, dims, &level.fixed.data, &m, mask.as_deref());
+    let force = (0..phi.len()).into_par_iter().map(|n| samples[n].1 * -e.dcost_dm[n]).collect();
+    (e.cost, force)
+}
+
+/// True when the convergence criterion says the level is done after these costs.
+fn converged(params: &DeformableParams, costs: &[f64]) -> bool {
+    let Some(c) = &params.convergence else { return false };
+    if costs.len() <= c.window {
+        return false;
+    }
+    let last = costs[costs.len() - 1];
+    costs[costs.len() - 1 - c.window] - last < c.tolerance * last.abs().max(1e-12)
+}
+
+/// One iteration's update of the stored field `u` (greedy: the displacement, SV: the root).
+fn update(
+    u: &[Vector3<f64>],
+    force: &[Vector3<f64>],
+    level: &DeformLevel,
+    params: &DeformableParams,
+    sigmas: ([f64; 3], [f64; 3]),
+    epsilon: f64,
+) -> Field {
+    let dims = level.geometry.dims;
+    let mut v = smooth_field(force, &level.geometry, sigmas.0);
+    let max = max_norm(&v);
+    if max > 0.0 {
+        let mut scale = epsilon / max;
+        if params.mode != DeformableMode::Greedy {
+            scale /= f64::powi(2.0, params.exp_steps as i32 + 1);
+        }
+        v.par_iter_mut().for_each(|x| *x *= scale);
+    }
+    let u1: Field = match params.mode {
+        DeformableMode::Greedy => compose(u, &v, dims),
+        DeformableMode::Svf => u.par_iter().zip(v.par_iter()).map(|(a, b)| a + b).collect(),
+        DeformableMode::SvfLieBracket => {
+            let br = lie_bracket(u, &v, dims);
+            (0..u.len()).into_par_iter().map(|n| u[n] + v[n] + br[n] * 0.5).collect()
+        }
+    };
+    smooth_field(&u1, &level.geometry, sigmas.1)
+}
+
+/// Registers `inputs.moving` to `inputs.fixed` (deformable), reporting in stage
+/// "deformable": `Value { name: "level", iteration: L, value: factor }` at each level
+/// start and `Value { name: "cost level L", iteration, value }` every iteration.
+pub fn register_deformable(
+    inputs: &DeformableInputs,
+    params: &DeformableParams,
+    observer: &dyn Observer,
+) -> Result<DeformableResult, RegistrationError> {
+    params.validate()?;
+    let fixed_grid = inputs.fixed.geometry();
+    if let Some(mask) = inputs.fixed_mask {
+        check_mask(mask, fixed_grid, "fixed mask")?;
+    }
+    if let Some(mask) = inputs.moving_mask {
+        check_mask(mask, inputs.moving.geometry(), "moving mask")?;
+    }
+    let identity = Affine::identity();
+    let affine = inputs.affine.unwrap_or(&identity);
+    let moving_fixed = to_fixed_space(inputs.moving, fixed_grid, affine)?;
+    let moving_mask_fixed = inputs.moving_mask.map(|m| to_fixed_space(m, fixed_grid, affine)).transpose()?;
+    let full_spacing = [fixed_grid.spacing.x, fixed_grid.spacing.y, fixed_grid.spacing.z];
+    let sigmas = (params.sigma_update.level_voxels(full_spacing), params.sigma_field.level_voxels(full_spacing));
+    let stage = Stage::start(observer, "deformable", params.iterations.len() as u64);
+    let mut u: Field = Vec::new();
+    let mut previous: Option<Geometry> = None;
+    let mut levels = Vec::new();
+    for (l, (&factor, &iterations)) in
+        pyramid_factors(params.iterations.len()).iter().zip(&params.iterations).enumerate()
+    {
+        stage.value("level", l as u64, factor as f64);
+        let level = build_level(inputs, &moving_fixed, moving_mask_fixed.as_ref(), factor)?;
+        u = match &previous {
+            None => vec![Vector3::zeros(); level.geometry.len()],
+            Some(prev) => transfer_field(&u, prev, &level.geometry),
+        };
+        let cost_name = format!("cost level {l}");
+        let mut costs = Vec::with_capacity(iterations);
+        let mut converged_early = false;
+        for it in 0..iterations {
+            let phi = match params.mode {
+                DeformableMode::Greedy => u.clone(),
+                _ => exp_root(&u, level.geometry.dims, params.exp_steps),
+            };
+            let (cost, force) = cost_and_force(&level, &phi, params);
+            stage.value(&cost_name, it as u64, cost);
+            costs.push(cost);
+            if converged(params, &costs) {
+                converged_early = true;
+                break;
+            }
+            u = update(&u, &force, &level, params, sigmas, params.epsilon_at(l));
+        }
+        levels.push(LevelReport {
+            factor,
+            iterations: costs.len(),
+            final_cost: costs.last().copied().unwrap_or(f64::NAN),
+            converged_early,
+        });
+        previous = Some(level.geometry);
+        stage.progress(l as u64 + 1);
+    }
+    let grid = previous.unwrap_or_else(|| fixed_grid.clone());
+    finish(&u, &grid, params).map(|(warp, inverse, root)| DeformableResult { warp, inverse, root, levels })
+}
+
+type Outputs = (DisplacementField, Option<DisplacementField>, Option<DisplacementField>);
+
+/// The output fields: greedy → u; velocity modes → exp(u), exp(−u), u.
+fn finish(u: &[Vector3<f64>], grid: &Geometry, params: &DeformableParams) -> Result<Outputs, RegistrationError> {
+    if params.mode == DeformableMode::Greedy {
+        return Ok((to_physical(u, grid)?, None, None));
+    }
+    let dims = grid.dims;
+    let forward = exp_root(u, dims, params.exp_steps);
+    let negated: Field = u.par_iter().map(|v| -v).collect();
+    let backward = exp_root(&negated, dims, params.exp_steps);
+    Ok((to_physical(&forward, grid)?, Some(to_physical(&backward, grid)?), Some(to_physical(u, grid)?)))
+}
+
+#[cfg(test)]
+#[path = "deform_tests.rs"]
+mod tests;

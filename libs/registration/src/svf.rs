@@ -1,0 +1,98 @@
+//! Stationary velocity field operations in voxel units (GREEDY_NOTES §1.3): exponentiation
+//! by scaling and squaring and the Lie bracket.
+
+use nalgebra::{Matrix3, Vector3};
+use rayon::prelude::*;
+
+use crate::grid::{compose, ijk, index, Field};
+
+/// `exp(u) = (Id + u)^(2^steps)` for the root `u` (Greedy's `vimg_exp`: `steps`
+/// squarings `w ← w + w∘(Id + w)` from `w = u`, no division inside). Fields are
+/// extended constantly beyond the border (see `grid::sample_field`).
+pub(crate) fn exp_root(u: &[Vector3<f64>], dims: [usize; 3], steps: u32) -> Field {
+    let mut w = u.to_vec();
+    for _ in 0..steps {
+        w = compose(&w, &w, dims);
+    }
+    w
+}
+
+/// Jacobian of a field (voxel units) at voxel n by central differences, one-sided at
+/// the border (Greedy uses `itk::GradientImageFilter`: central, spacing ignored).
+fn jacobian(u: &[Vector3<f64>], dims: [usize; 3], n: usize) -> Matrix3<f64> {
+    let c = ijk(dims, n);
+    let mut jac = Matrix3::zeros();
+    for axis in 0..3 {
+        if dims[axis] < 2 {
+            continue;
+        }
+        let at = |q: usize| {
+            let mut p = c;
+            p[axis] = q;
+            u[index(dims, p[0], p[1], p[2])]
+        };
+        let lo = c[axis].saturating_sub(1);
+        let hi = (c[axis] + 1).min(dims[axis] - 1);
+        let d = (at(hi) - at(lo)) / (hi - lo) as f64;
+        jac.set_column(axis, &d);
+    }
+    jac
+}
+
+/// The Lie bracket `[u, v] = (Du) v − (Dv) u`.
+pub(crate) fn lie_bracket(u: &[Vector3<f64>], v: &[Vector3<f64>], dims: [usize; 3]) -> Field {
+    (0..u.len()).into_par_iter().map(|n| jacobian(u, dims, n) * v[n] - jacobian(v, dims, n) * u[n]).collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn field(dims: [usize; 3], f: impl Fn(f64, f64, f64) -> Vector3<f64>) -> Field {
+        (0..dims[0] * dims[1] * dims[2])
+            .map(|n| {
+                let c = ijk(dims, n);
+                f(c[0] as f64, c[1] as f64, c[2] as f64)
+            })
+            .collect()
+    }
+
+    #[test]
+    fn exp_of_a_constant_root_is_the_scaled_translation() {
+        let dims = [8, 7, 6];
+        let u = field(dims, |_, _, _| Vector3::new(0.01, -0.02, 0.005));
+        let w = exp_root(&u, dims, 6);
+        assert!(w.iter().all(|v| (v - Vector3::new(0.64, -1.28, 0.32)).norm() < 1e-12));
+    }
+
+    #[test]
+    fn exp_of_a_linear_root_approaches_the_matrix_exponential() {
+        // u(x) = B x / 2^N: exp is x ↦ exp(B) x for a small linear field, away from the border.
+        let dims = [21, 21, 21];
+        let b = Matrix3::new(0.0, -0.1, 0.0, 0.1, 0.0, 0.0, 0.0, 0.0, 0.05);
+        let centre = Vector3::new(10.0, 10.0, 10.0);
+        let steps = 8;
+        let u = field(dims, |x, y, z| b * (Vector3::new(x, y, z) - centre) / f64::powi(2.0, steps));
+        let w = exp_root(&u, dims, steps as u32);
+        let e = b.exp() - Matrix3::identity();
+        let n = index(dims, 13, 8, 11);
+        let x = Vector3::new(13.0, 8.0, 11.0) - centre;
+        assert!((w[n] - e * x).norm() < 1e-3, "{} vs {}", w[n], e * x);
+    }
+
+    #[test]
+    fn bracket_of_linear_fields_is_the_commutator() {
+        let dims = [9, 9, 9];
+        let a = Matrix3::new(0.1, 0.2, 0.0, -0.3, 0.0, 0.1, 0.0, 0.05, 0.2);
+        let b = Matrix3::new(0.0, 0.1, -0.2, 0.1, 0.3, 0.0, 0.2, 0.0, -0.1);
+        let u = field(dims, |x, y, z| a * Vector3::new(x, y, z));
+        let v = field(dims, |x, y, z| b * Vector3::new(x, y, z));
+        let br = lie_bracket(&u, &v, dims);
+        // [Ax, Bx] = A B x − B A x, exact for linear fields also with one-sided differences.
+        for n in [0, 100, 400, 728] {
+            let c = ijk(dims, n);
+            let x = Vector3::new(c[0] as f64, c[1] as f64, c[2] as f64);
+            assert!((br[n] - (a * b - b * a) * x).norm() < 1e-12);
+        }
+    }
+}

@@ -1,0 +1,99 @@
+"""valvetrack's registration files against Greedy itself (picsl_greedy runs the same
+C++ code as the `greedy` binary): Greedy uses our matrices and warps, we use Greedy's,
+and `valvetrack greedy` accepts Greedy's command lines unchanged.
+"""
+import nibabel as nib
+import numpy as np
+import pytest
+import vtk
+from picsl_greedy import Greedy3D
+from vtk.util.numpy_support import vtk_to_numpy
+
+from conftest import run
+
+
+def greedy(cmd):
+    Greedy3D().execute(cmd)
+
+
+def load(path):
+    return np.asarray(nib.load(str(path)).dataobj).astype(np.float64)
+
+
+def mesh_points(path):
+    r = vtk.vtkPolyDataReader()
+    r.SetFileName(str(path))
+    r.Update()
+    return vtk_to_numpy(r.GetOutput().GetPoints().GetData()).astype(np.float64)
+
+
+@pytest.fixture(scope="module")
+def pair(tav_case, tmp_path_factory):
+    """Our affine + deformable registration of the phantom's open frame to its closed frame."""
+    out = tmp_path_factory.mktemp("ours")
+    fixed, moving = tav_case / "closed.nii.gz", tav_case / "open.nii.gz"
+    run("greedy", "-d", "3", "-a", "-dof", "12", "-ia-image-centers", "-n", "30x20", "-m", "NCC", "2x2x2",
+        "-i", fixed, moving, "-o", out / "affine.mat")
+    run("greedy", "-d", "3", "-n", "30x20", "-m", "NCC", "2x2x2", "-svlb", "-i", fixed, moving,
+        "-it", out / "affine.mat", "-o", out / "warp.nii.gz", "-oinv", out / "warp_inv.nii.gz")
+    return fixed, moving, out
+
+
+def test_greedy_reslices_with_our_matrix_and_warp_as_we_do(pair, tav_case, tmp_path):
+    fixed, moving, out = pair
+    chain = f"-r {out / 'warp.nii.gz'} {out / 'affine.mat'}"
+    greedy(f"-d 3 -rf {fixed} -rm {moving} {tmp_path / 'g.nii.gz'} {chain}")
+    run("greedy", "-d", "3", "-rf", fixed, "-rm", moving, tmp_path / "v.nii.gz", "-r", out / "warp.nii.gz",
+        out / "affine.mat")
+    g, v = load(tmp_path / "g.nii.gz"), load(tmp_path / "v.nii.gz")
+    # uint8 images: both round to integers; interpolation tolerance is one grey level.
+    assert np.abs(g - v).max() <= 1.0, np.abs(g - v).max()
+    seg = tav_case / "seg_open.nii.gz"
+    greedy(f"-d 3 -rf {fixed} -ri NN -rm {seg} {tmp_path / 'gs.nii.gz'} {chain}")
+    run("greedy", "-d", "3", "-rf", fixed, "-ri", "NN", "-rm", seg, tmp_path / "vs.nii.gz",
+        "-r", out / "warp.nii.gz", out / "affine.mat")
+    gs, vs = load(tmp_path / "gs.nii.gz"), load(tmp_path / "vs.nii.gz")
+    assert (gs != vs).mean() < 1e-3, (gs != vs).sum()
+    assert set(np.unique(vs)) == {0, 1, 2, 3}
+
+
+def test_we_reslice_with_greedys_files_as_greedy_does(tav_case, tmp_path):
+    fixed, moving = tav_case / "closed.nii.gz", tav_case / "open.nii.gz"
+    greedy(f"-d 3 -a -dof 12 -ia-image-centers -n 20x10 -m NCC 2x2x2 -i {fixed} {moving} -o {tmp_path / 'ga.mat'}")
+    greedy(f"-d 3 -n 20x10 -m NCC 2x2x2 -i {fixed} {moving} -it {tmp_path / 'ga.mat'} -o {tmp_path / 'gw.nii.gz'}")
+    chain = f"{tmp_path / 'gw.nii.gz'} {tmp_path / 'ga.mat'}"
+    greedy(f"-d 3 -rf {fixed} -rm {moving} {tmp_path / 'g.nii.gz'} -rc {tmp_path / 'gc.nii.gz'} -r {chain}")
+    run("greedy", "-d", "3", "-rf", fixed, "-rm", moving, tmp_path / "v.nii.gz", "-rc", tmp_path / "vc.nii.gz",
+        "-r", tmp_path / "gw.nii.gz", tmp_path / "ga.mat")
+    g, v = load(tmp_path / "g.nii.gz"), load(tmp_path / "v.nii.gz")
+    assert np.abs(g - v).max() <= 1.0
+    # The composed warps (LPS, mm) agree to float32 precision.
+    gc, vc = load(tmp_path / "gc.nii.gz"), load(tmp_path / "vc.nii.gz")
+    assert gc.shape == vc.shape and np.abs(gc - vc).max() < 1e-3
+
+
+def test_points_move_alike(pair, tmp_path):
+    """-rs: mesh vertices through the same chain in both tools (fixed space → moving space)."""
+    fixed, moving, out = pair
+    mesh = tmp_path / "points.vtk"
+    # The truth closed mid-surface lives in the closed (fixed) frame's space.
+    src = fixed.parent / "truth" / "closed_midsurface.vtk"
+    run("convert", src, mesh, "--ascii")
+    greedy(f"-d 3 -rf {fixed} -rs {mesh} {tmp_path / 'g.vtk'} -r {out / 'warp.nii.gz'} {out / 'affine.mat'}")
+    run("greedy", "-d", "3", "-rf", fixed, "-rs", mesh, tmp_path / "v.vtk", "-r", out / "warp.nii.gz",
+        out / "affine.mat")
+    g, v = mesh_points(tmp_path / "g.vtk"), mesh_points(tmp_path / "v.vtk")
+    assert g.shape == v.shape
+    assert np.abs(g - v).max() < 1e-3, np.abs(g - v).max()
+
+
+def test_inverse_warp_brings_points_back(pair, tmp_path):
+    """Greedy maps moving-space points back with our inverse: -r affine.mat,-1 warp_inv."""
+    fixed, moving, out = pair
+    mesh = tmp_path / "points.vtk"
+    run("convert", fixed.parent / "truth" / "closed_midsurface.vtk", mesh, "--ascii")
+    forward = tmp_path / "fwd.vtk"
+    run("greedy", "-d", "3", "-rf", fixed, "-rs", mesh, forward, "-r", out / "warp.nii.gz", out / "affine.mat")
+    greedy(f"-d 3 -rf {fixed} -rs {forward} {tmp_path / 'back.vtk'} -r {out / 'affine.mat'},-1 {out / 'warp_inv.nii.gz'}")
+    err = np.linalg.norm(mesh_points(tmp_path / "back.vtk") - mesh_points(mesh), axis=1)
+    assert err.mean() < 0.05 and err.max() < 0.5, (err.mean(), err.max())
