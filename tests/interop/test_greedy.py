@@ -55,6 +55,15 @@ def test_greedy_reslices_with_our_matrix_and_warp_as_we_do(pair, tav_case, tmp_p
     gs, vs = load(tmp_path / "gs.nii.gz"), load(tmp_path / "vs.nii.gz")
     assert (gs != vs).mean() < 1e-3, (gs != vs).sum()
     assert set(np.unique(vs)) == {0, 1, 2, 3}
+    # Label interpolation (the paper's -ri LABEL 0.2vox): the two tools' Gaussians differ
+    # (Greedy's is recursive), so a few boundary voxels may vote differently.
+    greedy(f"-d 3 -rf {fixed} -ri LABEL 0.2vox -rm {seg} {tmp_path / 'gl.nii.gz'} {chain}")
+    run("greedy", "-d", "3", "-rf", fixed, "-ri", "LABEL", "0.2vox", "-rm", seg, tmp_path / "vl.nii.gz",
+        "-r", out / "warp.nii.gz", out / "affine.mat")
+    gl, vl = load(tmp_path / "gl.nii.gz"), load(tmp_path / "vl.nii.gz")
+    leaflet_voxels = ((gl > 0) | (vl > 0)).sum()
+    assert (gl != vl).sum() <= 0.05 * leaflet_voxels, ((gl != vl).sum(), leaflet_voxels)
+    assert set(np.unique(vl)) == {0, 1, 2, 3}
 
 
 def test_we_reslice_with_greedys_files_as_greedy_does(tav_case, tmp_path):
