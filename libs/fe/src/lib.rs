@@ -1,0 +1,50 @@
+//! The FE closure solver: nonlinear rotation-free shells on leaflet triangle meshes.
+//!
+//! Model (FE_NOTES §2.2): Kirchhoff–Love triangles with 3 translational DOF per vertex —
+//! a hyperelastic constant-strain membrane under exact plane stress ([`material`],
+//! [`membrane`]) plus bending from a discrete second fundamental form built from mid-edge
+//! normals on the 6-vertex face stencil, relative to the curved reference ([`bending`]).
+//! Loads: follower pressure on the aortic side ([`pressure`]), dead nodal forces; prescribed
+//! displacements of any vertex components (the annulus, ramped); free, hinged, clamped and
+//! mirror-symmetric boundary edges.
+//!
+//! Solvers: static/quasi-static Newton with line search and load stepping ([`statics`]);
+//! implicit Newmark / generalised-α dynamics with time-step control ([`dynamics`]); sparse
+//! Cholesky (faer) with LU fallback; parallel element evaluation, sequential assembly in face
+//! order (bitwise deterministic for any thread count). Frames as VTK files ([`frames`]).
+//!
+//! Mesh requirement for accurate bending: the averaged mid-edge normal is exact for
+//! quadratic surfaces only on "parallelogram" meshes (see [`bending`]); elsewhere bending
+//! with twist is overestimated (up to 1.75× on alternating-diagonal grids, ≈1.2× on a 25 %
+//! jittered grid). The membrane, which carries the closing valve, is unaffected.
+//!
+//! Not (yet) here: contact between leaflets, the FEBio `.feb` export, the CLI.
+//! Units: mm, N, MPa, tonne/mm³, s.
+
+pub mod bending;
+pub mod dynamics;
+mod error;
+pub mod frames;
+pub(crate) mod hyperdual;
+pub mod material;
+pub mod membrane;
+pub mod model;
+pub mod pressure;
+pub mod statics;
+mod system;
+
+pub use dynamics::{solve_dynamic, DynamicLoads, DynamicRun, DynamicSettings, Frame, Integrator};
+pub use error::FeError;
+pub use frames::{frame_mesh, write_frames};
+pub use material::{Compressibility, LeeSacks, MaterialError, MembraneResponse, VolumetricModel, MMHG_IN_MPA};
+pub use model::{AnnulusSupport, FaceState, ShellModel, ShellSettings, SymmetryPlane};
+pub use statics::{solve_static, Constraints, Loads, StaticSettings, StaticSolution, StepReport};
+
+#[cfg(test)]
+mod dynamics_tests;
+#[cfg(test)]
+mod element_tests;
+#[cfg(test)]
+mod test_meshes;
+#[cfg(test)]
+mod verification_tests;

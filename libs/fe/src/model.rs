@@ -1,0 +1,254 @@
+//! The shell model of a leaflet mesh: topology (edge neighbours of every face), reference
+//! data per face and the evaluation of all element terms at a current configuration.
+
+use std::collections::HashMap;
+
+use nalgebra::{Matrix3x2, SMatrix, SVector, Vector3};
+use rayon::prelude::*;
+use vt_mesh::{BoundaryTag, TriMesh};
+
+use crate::bending::{BendingReference, EdgeKind};
+use crate::material::LeeSacks;
+use crate::membrane::MembraneReference;
+use crate::pressure::{pressure_force, pressure_stiffness};
+use crate::FeError;
+
+/// Rotational support of boundary edges whose two vertices are both `Attached`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum AnnulusSupport {
+    /// Moment free (FEBio `zero displacement` on shells without `zero shell displacement`).
+    #[default]
+    Hinged,
+    /// Rotation about the edge held at the reference (ghost neighbour with the reference normal).
+    Clamped,
+}
+
+/// A plane of mirror symmetry of the model: boundary edges lying in it get a mirrored ghost
+/// neighbour (zero slope across the plane), as needed for symmetric sub-models.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SymmetryPlane {
+    pub point: Vector3<f64>,
+    pub normal: Vector3<f64>,
+}
+
+/// Physical settings of the shell.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ShellSettings {
+    /// Uniform thickness h [mm].
+    pub thickness: f64,
+    pub material: LeeSacks,
+    /// Kirchhoff–Love bending on (true) or a pure membrane (false).
+    pub bending: bool,
+    pub annulus: AnnulusSupport,
+}
+
+impl Default for ShellSettings {
+    /// Adult defaults of the paper (h = 1.2 mm, Lee–Sacks), bending on, hinged annulus.
+    fn default() -> Self {
+        ShellSettings { thickness: 1.2, material: LeeSacks::default(), bending: true, annulus: AnnulusSupport::Hinged }
+    }
+}
+
+#[derive(Debug, Clone)]
+pub(crate) struct Face {
+    /// Stencil: face vertices (0..3) and the vertices across edges 0..3 (`None` on boundaries).
+    pub stencil: [Option<usize>; 6],
+    pub membrane: MembraneReference,
+    pub bending: Option<BendingReference>,
+}
+
+/// Per-face contribution: internal minus external force and the symmetric tangent over
+/// the 6-slot stencil (slots without a vertex are zero).
+#[derive(Debug, Clone)]
+pub(crate) struct FaceTerms {
+    pub energy: f64,
+    pub force: SVector<f64, 18>,
+    pub tangent: Option<SMatrix<f64, 18, 18>>,
+}
+
+/// Output quantities of one face in the current configuration.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FaceState {
+    /// 3D deformation gradient in world axes, F = F₂D Eᵀ + λ3 n N̄ᵀ (thickness stretch included).
+    pub deformation_gradient: nalgebra::Matrix3<f64>,
+    /// Green–Lagrange strain in world axes of the reference (thickness component along N̄).
+    pub green_lagrange: nalgebra::Matrix3<f64>,
+    /// Current area / reference area.
+    pub areal_stretch: f64,
+}
+
+/// A leaflet mesh prepared for the solver.
+#[derive(Debug, Clone)]
+pub struct ShellModel {
+    pub(crate) reference: Vec<Vector3<f64>>,
+    pub(crate) faces: Vec<Face>,
+    pub(crate) settings: ShellSettings,
+    pub(crate) boundary: Vec<BoundaryTag>,
+}
+
+impl ShellModel {
+    /// Builds topology and reference data. The mesh must be an edge-manifold, consistently
+    /// oriented triangle mesh (each interior edge used once in each direction).
+    pub fn new(mesh: &TriMesh, settings: ShellSettings) -> Result<Self, FeError> {
+        Self::with_symmetry(mesh, settings, &[])
+    }
+
+    /// As [`ShellModel::new`], with boundary edges on the given symmetry planes mirrored.
+    pub fn with_symmetry(mesh: &TriMesh, settings: ShellSettings, planes: &[SymmetryPlane]) -> Result<Self, FeError> {
+        mesh.validate().map_err(|e| FeError::Mesh(e.to_string()))?;
+        settings.material.validate()?;
+        if !(settings.thickness.is_finite() && settings.thickness > 0.0) {
+            return Err(FeError::Settings(format!("thickness must be > 0 mm, got {}", settings.thickness)));
+        }
+        let reference: Vec<Vector3<f64>> = mesh.vertices.iter().map(|p| p.coords).collect();
+        let tris: Vec<[usize; 3]> = mesh.triangles.iter().map(|t| t.map(|v| v as usize)).collect();
+        let mut directed: HashMap<(usize, usize), usize> = HashMap::with_capacity(3 * tris.len());
+        for (f, t) in tris.iter().enumerate() {
+            for i in 0..3 {
+                let edge = (t[(i + 1) % 3], t[(i + 2) % 3]);
+                if directed.insert(edge, f).is_some() {
+                    return Err(FeError::Mesh(format!(
+                        "edge {edge:?} is used twice in the same direction (triangle {f}): the mesh is \
+                         non-manifold or inconsistently oriented"
+                    )));
+                }
+            }
+        }
+        let (alpha, beta) = settings.material.plane_stress_lame()?;
+        let extent = reference.iter().fold(0.0f64, |m, p| m.max(p.amax())).max(1e-300);
+        for plane in planes {
+            if plane.normal.norm().is_nan() || plane.normal.norm() == 0.0 {
+                return Err(FeError::Settings(format!("symmetry plane normal {:?} is zero", plane.normal)));
+            }
+        }
+        let on_plane = |v: usize| {
+            planes.iter().find(|pl| ((reference[v] - pl.point).dot(&pl.normal.normalize())).abs() <= 1e-9 * extent)
+        };
+        let mut faces = Vec::with_capacity(tris.len());
+        for (f, t) in tris.iter().enumerate() {
+            let x = t.map(|v| reference[v]);
+            let membrane = MembraneReference::new(x).ok_or(FeError::DegenerateTriangle { triangle: f })?;
+            let mut stencil = [Some(t[0]), Some(t[1]), Some(t[2]), None, None, None];
+            let mut kinds = [EdgeKind::Free; 3];
+            let normal = (x[1] - x[0]).cross(&(x[2] - x[0])).normalize();
+            for i in 0..3 {
+                let (a, b) = (t[(i + 1) % 3], t[(i + 2) % 3]);
+                if let Some(&g) = directed.get(&(b, a)) {
+                    let opposite = tris[g].iter().copied().find(|&v| v != a && v != b);
+                    stencil[3 + i] = opposite;
+                    kinds[i] = EdgeKind::Interior;
+                } else if let Some(plane) = on_plane(a).filter(|pl| on_plane(b) == Some(*pl)) {
+                    kinds[i] = EdgeKind::Mirror { plane_normal: plane.normal.normalize() };
+                } else if settings.annulus == AnnulusSupport::Clamped
+                    && mesh.boundary[a] == BoundaryTag::Attached
+                    && mesh.boundary[b] == BoundaryTag::Attached
+                {
+                    kinds[i] = EdgeKind::Clamped { ghost: normal };
+                }
+            }
+            let bending = if settings.bending {
+                let xs: [Vector3<f64>; 6] = std::array::from_fn(|s| reference[stencil[s].unwrap_or(t[s % 3])]);
+                Some(
+                    BendingReference::new(&xs, kinds, settings.thickness, alpha, beta)
+                        .ok_or(FeError::DegenerateTriangle { triangle: f })?,
+                )
+            } else {
+                None
+            };
+            if !settings.bending {
+                stencil[3..].fill(None);
+            }
+            faces.push(Face { stencil, membrane, bending });
+        }
+        Ok(ShellModel { reference, faces, settings, boundary: mesh.boundary.clone() })
+    }
+
+    pub fn vertex_count(&self) -> usize {
+        self.reference.len()
+    }
+
+    pub fn reference_positions(&self) -> &[Vector3<f64>] {
+        &self.reference
+    }
+
+    pub fn boundary(&self) -> &[BoundaryTag] {
+        &self.boundary
+    }
+
+    pub fn settings(&self) -> &ShellSettings {
+        &self.settings
+    }
+
+    /// Element terms of all faces, computed in parallel and returned in face order.
+    pub(crate) fn face_terms(
+        &self,
+        x: &[Vector3<f64>],
+        pressure: f64,
+        with_tangent: bool,
+    ) -> Result<Vec<FaceTerms>, FeError> {
+        self.faces.par_iter().enumerate().map(|(f, face)| self.one_face(f, face, x, pressure, with_tangent)).collect()
+    }
+
+    fn one_face(
+        &self,
+        f: usize,
+        face: &Face,
+        x: &[Vector3<f64>],
+        pressure: f64,
+        with_tangent: bool,
+    ) -> Result<FaceTerms, FeError> {
+        let tri: [Vector3<f64>; 3] = std::array::from_fn(|s| x[face.stencil[s].unwrap_or(0)]);
+        let h = self.settings.thickness;
+        let mem = face
+            .membrane
+            .evaluate(&self.settings.material, h, &tri, with_tangent)
+            .map_err(|source| FeError::Material { triangle: f, source })?;
+        let mut force = SVector::<f64, 18>::zeros();
+        force.fixed_rows_mut::<9>(0).copy_from(&(mem.gradient - pressure_force(pressure, &tri)));
+        let mut energy = mem.energy;
+        let mut tangent = with_tangent.then(|| {
+            let mut k = SMatrix::<f64, 18, 18>::zeros();
+            let kp = pressure_stiffness(pressure, &tri);
+            let sym = mem.hessian.unwrap_or_default() - (kp + kp.transpose()) * 0.5;
+            k.fixed_view_mut::<9, 9>(0, 0).copy_from(&sym);
+            k
+        });
+        if let Some(bending) = &face.bending {
+            let xs: [Vector3<f64>; 6] = std::array::from_fn(|s| x[face.stencil[s].unwrap_or(0)]);
+            let b = bending.evaluate(&xs, with_tangent);
+            energy += b.energy;
+            force += b.gradient;
+            if let (Some(k), Some(kb)) = (tangent.as_mut(), b.hessian) {
+                *k += kb;
+            }
+        }
+        Ok(FaceTerms { energy, force, tangent })
+    }
+
+    /// Deformation gradient, Green–Lagrange strain and areal stretch of every face.
+    pub fn face_states(&self, x: &[Vector3<f64>]) -> Result<Vec<FaceState>, FeError> {
+        self.faces
+            .par_iter()
+            .enumerate()
+            .map(|(f, face)| {
+                let tri: [Vector3<f64>; 3] = std::array::from_fn(|s| x[face.stencil[s].unwrap_or(0)]);
+                let f2: Matrix3x2<f64> = face.membrane.deformation_gradient(&tri);
+                let c = f2.transpose() * f2;
+                let r = self
+                    .settings
+                    .material
+                    .membrane_response(&c, None)
+                    .map_err(|source| FeError::Material { triangle: f, source })?;
+                let [e1, e2] = face.membrane.frame;
+                let n_ref = e1.cross(&e2);
+                let g1: Vector3<f64> = f2.column(0).into();
+                let g2: Vector3<f64> = f2.column(1).into();
+                let n_cur = g1.cross(&g2);
+                let areal = n_cur.norm();
+                let f3 = g1 * e1.transpose() + g2 * e2.transpose() + n_cur / areal * r.c33.sqrt() * n_ref.transpose();
+                let green = (f3.transpose() * f3 - nalgebra::Matrix3::identity()) * 0.5;
+                Ok(FaceState { deformation_gradient: f3, green_lagrange: green, areal_stretch: areal })
+            })
+            .collect()
+    }
+}
