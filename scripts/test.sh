@@ -31,6 +31,6 @@ cargo build --workspace --bins
 echo "== Rust tests"
 cargo nextest run --workspace --no-fail-fast
 
-echo "== interop tests against nibabel, SimpleITK, surface-distance, meshio"
+echo "== interop tests against nibabel, SimpleITK, surface-distance, meshio, VTK, Greedy"
 export VALVETRACK_BIN="${CARGO_TARGET_DIR:-$root/target}/debug/valvetrack"
 "$venv/bin/python" -m pytest -q tests/interop
