@@ -37,6 +37,7 @@ enum Command {
     Metrics(commands::metrics::Args),
     Info(commands::info::Args),
     Convert(commands::convert::Args),
+    Medial(commands::medial::Args),
     Register(commands::register::Args),
     Greedy(commands::greedy::Args),
 }
@@ -50,6 +51,7 @@ fn main() -> ExitCode {
         Command::Metrics(a) => commands::metrics::run(a),
         Command::Info(a) => commands::info::run(a),
         Command::Convert(a) => commands::convert::run(a),
+        Command::Medial(a) => commands::medial::run(a, &bars),
         Command::Register(a) => commands::register::run(a, &bars),
         Command::Greedy(a) => commands::greedy::run(a, &bars),
     };

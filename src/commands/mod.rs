@@ -5,6 +5,7 @@ pub mod convert;
 pub mod greedy;
 mod greedy_args;
 pub mod info;
+pub mod medial;
 pub mod metrics;
 pub mod phantom;
 pub mod register;
