@@ -127,17 +127,29 @@ fn to_physical(u: &[Vector3<f64>], g: &Geometry) -> Result<DisplacementField, Re
     Ok(DisplacementField::from_vec(g.clone(), u.par_iter().map(|v| lin * v).collect())?)
 }
 
-/// Per-iteration work: cost, and the descent force at every voxel (voxel units).
+/// Per-iteration work: cost, and the descent force at every voxel (voxel units). The
+/// sampled gradients are stored in the force buffer and scaled in place by the metric's
+/// derivative, so the pass needs no per-voxel tuple image.
 fn cost_and_force(level: &DeformLevel, phi: &[Vector3<f64>], params: &DeformableParams) -> (f64, Field) {
     let dims = level.geometry.dims;
-    let samples: Vec<(f64, Vector3<f64>, f64)> =
-        (0..phi.len())
-            .into_par_iter()
-            .with_min_len(256)
-            .map(|n| {
+    let masked = level.fixed_mask.is_some() || level.moving_mask.is_some();
+    let mut m = vec![0.0; phi.len()];
+    let mut force = vec![Vector3::zeros(); phi.len()];
+    let mut mask = if masked { vec![0.0; phi.len()] } else { Vec::new() };
+    let row = dims[0];
+    m.par_chunks_mut(row).zip(force.par_chunks_mut(row)).enumerate().for_each(|(r, (m_row, g_row))| {
+        let (j, k) = ((r % dims[1]) as f64, (r / dims[1]) as f64);
+        let phi_row = &phi[r * row..][..row];
+        for (i, ((mv, g), d)) in m_row.iter_mut().zip(g_row.iter_mut()).zip(phi_row).enumerate() {
+            (*mv, *g) = sample_with_gradient(&level.moving, &(Vector3::new(i as f64, j, k) + d));
+        }
+    });
+    if masked {
+        mask.par_chunks_mut(row).enumerate().for_each(|(r, w_row)| {
+            for (i, w) in w_row.iter_mut().enumerate() {
+                let n = r * row + i;
                 let [i, j, k] = ijk(dims, n);
                 let p = Vector3::new(i as f64, j as f64, k as f64) + phi[n];
-                let (m, grad) = sample_with_gradient(&level.moving, &p);
                 let inside_moving_mask = level.moving_mask.as_ref().map_or(1.0, |mm| {
                     if sample_with_gradient(mm, &p).0 >= 0.5 {
                         1.0
@@ -145,15 +157,12 @@ fn cost_and_force(level: &DeformLevel, phi: &[Vector3<f64>], params: &Deformable
                         0.0
                     }
                 });
-                let w = level.fixed_mask.as_ref().map_or(1.0, |f| f[n]) * inside_moving_mask;
-                (m, grad, w)
-            })
-            .collect();
-    let m: Vec<f64> = samples.par_iter().map(|s| s.0).collect();
-    let masked = level.fixed_mask.is_some() || level.moving_mask.is_some();
-    let mask: Option<Vec<f64>> = masked.then(|| samples.par_iter().map(|s| s.2).collect());
-    let e = evaluate(&params.metric, dims, &level.fixed.data, &m, mask.as_deref());
-    let force = (0..phi.len()).into_par_iter().map(|n| samples[n].1 * -e.dcost_dm[n]).collect();
+                *w = level.fixed_mask.as_ref().map_or(1.0, |f| f[n]) * inside_moving_mask;
+            }
+        });
+    }
+    let e = evaluate(&params.metric, dims, &level.fixed.data, &m, masked.then_some(mask.as_slice()));
+    force.par_iter_mut().zip(e.dcost_dm.par_iter()).for_each(|(g, d)| *g *= -d);
     (e.cost, force)
 }
 
@@ -236,11 +245,15 @@ pub fn register_deformable(
         let mut costs = Vec::with_capacity(iterations);
         let mut converged_early = false;
         for it in 0..iterations {
+            let exp;
             let phi = match params.mode {
-                DeformableMode::Greedy => u.clone(),
-                _ => exp_root(&u, level.geometry.dims, params.exp_steps),
+                DeformableMode::Greedy => &u,
+                _ => {
+                    exp = exp_root(&u, level.geometry.dims, params.exp_steps);
+                    &exp
+                }
             };
-            let (cost, force) = cost_and_force(&level, &phi, params);
+            let (cost, force) = cost_and_force(&level, phi, params);
             stage.value(&cost_name, it as u64, cost);
             costs.push(cost);
             if converged(params, &costs) {

@@ -65,11 +65,16 @@ pub(crate) fn ordered_sum<const K: usize>(len: usize, term: impl Fn(usize) -> [f
     total
 }
 
-/// One axis of trilinear interpolation: base cell index and fraction.
+/// One axis of trilinear interpolation: base cell index and fraction. The floor by
+/// truncation and correction equals `f64::floor` for every finite `p` in range, without the
+/// library call that `floor` compiles to on baseline x86-64 (no SSE4.1 `roundsd`).
 #[inline]
 fn cell(p: f64) -> (isize, f64) {
-    let f = p.floor();
-    (f as isize, p - f)
+    // i32 (saturating; positions beyond ±2³¹ are outside any grid either way): one
+    // conversion instruction each way.
+    let t = p as i32;
+    let i = t as isize - isize::from((t as f64) > p);
+    (i, p - i as f64)
 }
 
 /// Trilinear value and gradient (voxel units) of `img` at continuous voxel position `p`;
@@ -84,16 +89,25 @@ pub(crate) fn sample_with_gradient(img: &Image, p: &Vector3<f64>) -> (f64, Vecto
     if i < -1 || j < -1 || k < -1 || i >= d[0] as isize || j >= d[1] as isize || k >= d[2] as isize {
         return (0.0, Vector3::zeros());
     }
-    let at = |a: isize, b: isize, c: isize| -> f64 {
-        let (x, y, z) = (i + a, j + b, k + c);
-        if x < 0 || y < 0 || z < 0 || x >= d[0] as isize || y >= d[1] as isize || z >= d[2] as isize {
-            0.0
-        } else {
-            img.data[index(d, x as usize, y as usize, z as usize)]
-        }
+    let interior =
+        i >= 0 && j >= 0 && k >= 0 && i + 1 < d[0] as isize && j + 1 < d[1] as isize && k + 1 < d[2] as isize;
+    let [v000, v100, v010, v110, v001, v101, v011, v111] = if interior {
+        // All eight corners inside: one base index, fixed offsets.
+        let base = index(d, i as usize, j as usize, k as usize);
+        let (sy, sz) = (d[0], d[0] * d[1]);
+        let c = &img.data[base..=base + sz + sy + 1];
+        [c[0], c[1], c[sy], c[sy + 1], c[sz], c[sz + 1], c[sz + sy], c[sz + sy + 1]]
+    } else {
+        let at = |a: isize, b: isize, c: isize| -> f64 {
+            let (x, y, z) = (i + a, j + b, k + c);
+            if x < 0 || y < 0 || z < 0 || x >= d[0] as isize || y >= d[1] as isize || z >= d[2] as isize {
+                0.0
+            } else {
+                img.data[index(d, x as usize, y as usize, z as usize)]
+            }
+        };
+        [at(0, 0, 0), at(1, 0, 0), at(0, 1, 0), at(1, 1, 0), at(0, 0, 1), at(1, 0, 1), at(0, 1, 1), at(1, 1, 1)]
     };
-    let (v000, v100, v010, v110) = (at(0, 0, 0), at(1, 0, 0), at(0, 1, 0), at(1, 1, 0));
-    let (v001, v101, v011, v111) = (at(0, 0, 1), at(1, 0, 1), at(0, 1, 1), at(1, 1, 1));
     let (gx, gy, gz) = (1.0 - fx, 1.0 - fy, 1.0 - fz);
     let x00 = v000 * gx + v100 * fx;
     let x10 = v010 * gx + v110 * fx;
@@ -115,60 +129,89 @@ pub(crate) fn sample_with_gradient(img: &Image, p: &Vector3<f64>) -> (f64, Vecto
 /// the spurious border folds of zero extension).
 #[inline]
 pub(crate) fn sample_field(field: &[Vector3<f64>], dims: [usize; 3], p: &Vector3<f64>) -> Vector3<f64> {
+    // Per axis: base index, step to the next sample (0 on the last plane) and fraction.
     let axis = |v: f64, n: usize| -> (usize, usize, f64) {
         let c = v.clamp(0.0, (n - 1) as f64);
-        let i = (c.floor() as usize).min(n - 1);
-        let i1 = (i + 1).min(n - 1);
-        (i, i1, c - i as f64)
+        // c ≥ 0 (NaN casts to 0): truncation is the floor. Through i32 (axes are far below
+        // 2³¹ voxels): one instruction each way, where u64 ↔ f64 takes a dozen on x86-64.
+        let i = (c as i32 as usize).min(n - 1);
+        (i, usize::from(i + 1 < n), c - i as i32 as f64)
     };
-    let (i0, i1, fx) = axis(p.x, dims[0]);
-    let (j0, j1, fy) = axis(p.y, dims[1]);
-    let (k0, k1, fz) = axis(p.z, dims[2]);
-    let v = |i: usize, j: usize, k: usize| field[index(dims, i, j, k)];
-    let x00 = v(i0, j0, k0) * (1.0 - fx) + v(i1, j0, k0) * fx;
-    let x10 = v(i0, j1, k0) * (1.0 - fx) + v(i1, j1, k0) * fx;
-    let x01 = v(i0, j0, k1) * (1.0 - fx) + v(i1, j0, k1) * fx;
-    let x11 = v(i0, j1, k1) * (1.0 - fx) + v(i1, j1, k1) * fx;
+    let (i0, di, fx) = axis(p.x, dims[0]);
+    let (j0, dj, fy) = axis(p.y, dims[1]);
+    let (k0, dk, fz) = axis(p.z, dims[2]);
+    let (sy, sz) = (dj * dims[0], dk * dims[0] * dims[1]);
+    let base = index(dims, i0, j0, k0);
+    let c = &field[base..=base + sz + sy + di];
+    let x00 = c[0] * (1.0 - fx) + c[di] * fx;
+    let x10 = c[sy] * (1.0 - fx) + c[sy + di] * fx;
+    let x01 = c[sz] * (1.0 - fx) + c[sz + di] * fx;
+    let x11 = c[sz + sy] * (1.0 - fx) + c[sz + sy + di] * fx;
     let y0 = x00 * (1.0 - fy) + x10 * fy;
     let y1 = x01 * (1.0 - fy) + x11 * fy;
     y0 * (1.0 - fz) + y1 * fz
 }
 
-/// Box sum over the (2r+1)³ window centred at each voxel, truncated (zero-padded) at
-/// the border. Direct summation per axis (r is small: the NCC radius); each output
-/// z-slice is computed by one task from the inputs only.
-pub(crate) fn box_sum(data: &[f64], dims: [usize; 3], r: [usize; 3]) -> Vec<f64> {
+/// `out` = the ascending sum of `rows[lo..=hi]` (flat rows as long as `out`), starting from
+/// −0.0, the exact identity of addition: the same bits as summing the rows left to right.
+#[inline]
+fn sum_rows(out: &mut [f64], rows: &[f64], lo: usize, hi: usize) {
+    let len = out.len();
+    out.fill(-0.0);
+    for q in lo..=hi {
+        let row = &rows[q * len..][..len];
+        for e in 0..len {
+            out[e] += row[e];
+        }
+    }
+}
+
+/// Box sums over the (2r+1)³ window centred at each voxel of `K` channels at once (the
+/// channel values `value(n)` are computed on the fly, so no per-channel input image is
+/// stored), truncated (zero-padded) at the border. Direct summation per axis (r is small:
+/// the NCC radius), terms added in window order, on flat contiguous rows so the loops
+/// vectorise; each output z-slice is computed by one task from the inputs only.
+pub(crate) fn box_sums<const K: usize>(
+    dims: [usize; 3],
+    r: [usize; 3],
+    value: impl Fn(usize) -> [f64; K] + Sync,
+) -> Vec<[f64; K]> {
     let [nx, ny, nz] = dims;
     let slice = nx * ny;
+    let (line_len, rx) = (K * nx, r[0] as isize);
     // In-plane (x, then y) sums, slice by slice.
-    let mut planar = vec![0.0; data.len()];
-    planar.par_chunks_mut(slice).zip(data.par_chunks(slice)).for_each(|(out, input)| {
-        let mut rows = vec![0.0; slice];
-        for j in 0..ny {
-            let line = &input[j * nx..(j + 1) * nx];
-            for i in 0..nx {
-                rows[j * nx + i] = line[i.saturating_sub(r[0])..=(i + r[0]).min(nx - 1)].iter().sum();
+    let mut planar = vec![[0.0; K]; slice * nz];
+    let scratch = || (vec![[0.0; K]; nx], vec![0.0; K * slice]);
+    planar.par_chunks_mut(slice).enumerate().for_each_init(scratch, |(line, rows), (k, out)| {
+        for (j, row) in rows.chunks_exact_mut(line_len).enumerate() {
+            let base = nx * (j + ny * k);
+            line.iter_mut().enumerate().for_each(|(i, v)| *v = value(base + i));
+            let flat = line.as_flattened();
+            row.fill(-0.0);
+            // Shift d adds line[i + d] to row[i] wherever both exist, d ascending.
+            for d in -rx..=rx {
+                let (a, b) = ((-d).max(0) as usize, (nx as isize - d.max(0)) as usize);
+                if a >= b {
+                    continue;
+                }
+                let (src, dst) = (&flat[K * (a as isize + d) as usize..][..K * (b - a)], &mut row[K * a..K * b]);
+                for e in 0..dst.len() {
+                    dst[e] += src[e];
+                }
             }
         }
-        for j in 0..ny {
-            let (lo, hi) = (j.saturating_sub(r[1]), (j + r[1]).min(ny - 1));
-            let o = &mut out[j * nx..(j + 1) * nx];
-            o.copy_from_slice(&rows[lo * nx..(lo + 1) * nx]);
-            for q in lo + 1..=hi {
-                o.iter_mut().zip(&rows[q * nx..(q + 1) * nx]).for_each(|(a, b)| *a += b);
-            }
+        let out = out.as_flattened_mut();
+        for (j, o) in out.chunks_exact_mut(line_len).enumerate() {
+            sum_rows(o, rows, j.saturating_sub(r[1]), (j + r[1]).min(ny - 1));
         }
     });
     if r[2] == 0 {
         return planar;
     }
-    let mut out = vec![0.0; data.len()];
+    let mut out = vec![[0.0; K]; planar.len()];
+    let flat = planar.as_flattened();
     out.par_chunks_mut(slice).enumerate().for_each(|(k, o)| {
-        let (lo, hi) = (k.saturating_sub(r[2]), (k + r[2]).min(nz - 1));
-        o.copy_from_slice(&planar[lo * slice..(lo + 1) * slice]);
-        for q in lo + 1..=hi {
-            o.iter_mut().zip(&planar[q * slice..(q + 1) * slice]).for_each(|(a, b)| *a += b);
-        }
+        sum_rows(o.as_flattened_mut(), flat, k.saturating_sub(r[2]), (k + r[2]).min(nz - 1));
     });
     out
 }
@@ -189,70 +232,108 @@ fn half_kernel(sigma: f64, line_len: usize) -> Vec<f64> {
     w
 }
 
-/// Convolution of `n` vectors spaced `stride` apart in `input` (replicated border) into `out`.
-fn convolve_strided(input: &[Vector3<f64>], out: &mut [Vector3<f64>], n: usize, stride: usize, w: &[f64]) {
-    let last = n as isize - 1;
-    for q in 0..n {
-        let qi = q as isize;
-        let mut s = input[q * stride] * w[0];
-        for (d, &wd) in w.iter().enumerate().skip(1) {
-            let (a, b) = ((qi - d as isize).max(0), (qi + d as isize).min(last));
-            s += (input[a as usize * stride] + input[b as usize * stride]) * wd;
+/// One symmetric kernel application on flat component arrays:
+/// `out[e] = w₀ at(0)[e] + Σ_d w_d (at(−d)[e] + at(d)[e])`, terms added in the order of `d`.
+/// `at(d)` is the (border-clamped) neighbour line at offset d, as long as `out`; the loop
+/// over `e` is innermost and contiguous, so it vectorises.
+#[inline]
+fn symmetric_pass<'a>(out: &mut [f64], w: &[f64], at: impl Fn(isize) -> &'a [f64]) {
+    let n = out.len();
+    let centre = &at(0)[..n];
+    for e in 0..n {
+        out[e] = centre[e] * w[0];
+    }
+    for (d, &wd) in w.iter().enumerate().skip(1) {
+        let (lo, hi) = (&at(-(d as isize))[..n], &at(d as isize)[..n]);
+        for e in 0..n {
+            out[e] += (lo[e] + hi[e]) * wd;
         }
-        out[q * stride] = s;
     }
 }
 
+/// The x pass of one line of vectors into flat components `out` (3 per voxel), through
+/// `padded`, the line's components with `r` replicated voxels on each side (no clamping in
+/// the kernel loop); a plain copy without a kernel.
+fn smooth_line_x(input: &[Vector3<f64>], out: &mut [f64], w: &[f64], padded: &mut [f64]) {
+    if w.is_empty() {
+        for (o, v) in out.chunks_exact_mut(3).zip(input) {
+            o.copy_from_slice(&[v.x, v.y, v.z]);
+        }
+        return;
+    }
+    let (n, r) = (input.len(), w.len() - 1);
+    for (q, p) in padded.chunks_exact_mut(3).enumerate() {
+        let v = input[q.saturating_sub(r).min(n - 1)];
+        p.copy_from_slice(&[v.x, v.y, v.z]);
+    }
+    symmetric_pass(out, w, |d| &padded[(3 * (r as isize + d)) as usize..][..3 * n]);
+}
+
 /// Separable Gaussian smoothing of a voxel-unit field (σ in voxels per axis, replicated
-/// border), all three components in one pass; each output z-slice is one task's work.
+/// border), all three components in one pass on flat `[x, y, z, x, y, z, …]` rows; each
+/// output z-slice is one task's work. Full-size buffers: the in-plane result and the output;
+/// per-task scratch is reused across the slices of a task.
 pub(crate) fn smooth_field(field: &[Vector3<f64>], geometry: &Geometry, sigma_vox: [f64; 3]) -> Field {
     let [nx, ny, nz] = geometry.dims;
-    let slice = nx * ny;
+    let (line, slice) = (3 * nx, 3 * nx * ny);
     let w: [Vec<f64>; 3] = [0, 1, 2].map(|a| half_kernel(sigma_vox[a], geometry.dims[a]));
-    let mut planar = field.to_vec();
-    if !(w[0].is_empty() && w[1].is_empty()) {
-        planar.par_chunks_mut(slice).zip(field.par_chunks(slice)).for_each(|(out, input)| {
-            let mut rows = input.to_vec();
-            if !w[0].is_empty() {
-                for j in 0..ny {
-                    convolve_strided(&input[j * nx..], &mut rows[j * nx..], nx, 1, &w[0]);
-                }
+    let pad = w[0].len().saturating_sub(1);
+    let mut planar = vec![0.0; 3 * field.len()];
+    planar.par_chunks_mut(slice).zip(field.par_chunks(nx * ny)).for_each_init(
+        || (vec![0.0; slice], vec![0.0; line + 6 * pad]),
+        |(rows, padded), (plane, input)| {
+            for (out, src) in rows.chunks_exact_mut(line).zip(input.chunks_exact(nx)) {
+                smooth_line_x(src, out, &w[0], padded);
             }
             if w[1].is_empty() {
-                out.copy_from_slice(&rows);
-            } else {
-                for i in 0..nx {
-                    convolve_strided(&rows[i..], &mut out[i..], ny, nx, &w[1]);
-                }
+                plane.copy_from_slice(rows);
+                return;
             }
-        });
-    }
-    if w[2].is_empty() {
-        return planar;
-    }
-    let wz = &w[2];
+            for (j, out) in plane.chunks_exact_mut(line).enumerate() {
+                symmetric_pass(out, &w[1], |d| {
+                    let q = (j as isize + d).clamp(0, ny as isize - 1) as usize;
+                    &rows[q * line..][..line]
+                });
+            }
+        },
+    );
     let mut out = vec![Vector3::zeros(); field.len()];
-    out.par_chunks_mut(slice).enumerate().for_each(|(k, o)| {
-        let plane = |q: isize| &planar[(q.clamp(0, nz as isize - 1) as usize) * slice..][..slice];
-        o.iter_mut().zip(plane(k as isize)).for_each(|(a, b)| *a = b * wz[0]);
-        for (d, &wd) in wz.iter().enumerate().skip(1) {
-            let (lo, hi) = (plane(k as isize - d as isize), plane(k as isize + d as isize));
-            o.iter_mut().zip(lo.iter().zip(hi)).for_each(|(a, (l, h))| *a += (l + h) * wd);
-        }
-    });
+    out.par_chunks_mut(nx * ny).enumerate().for_each_init(
+        || vec![0.0; slice],
+        |buf, (k, o)| {
+            let result: &[f64] = if w[2].is_empty() {
+                &planar[k * slice..][..slice]
+            } else {
+                symmetric_pass(buf, &w[2], |d| {
+                    let q = (k as isize + d).clamp(0, nz as isize - 1) as usize;
+                    &planar[q * slice..][..slice]
+                });
+                buf
+            };
+            for (v, c) in o.iter_mut().zip(result.chunks_exact(3)) {
+                *v = Vector3::new(c[0], c[1], c[2]);
+            }
+        },
+    );
     out
 }
 
 /// `a ∘ (Id + b)` + `b`: the field of (Id + a) ∘ (Id + b), composing on the right.
 pub(crate) fn compose(a: &[Vector3<f64>], b: &[Vector3<f64>], dims: [usize; 3]) -> Field {
     let mut out = vec![Vector3::zeros(); a.len()];
+    compose_into(a, b, dims, &mut out);
+    out
+}
+
+/// [`compose`] into a caller's buffer (the same length as `a`), so repeated compositions
+/// (scaling and squaring) reuse two buffers instead of allocating one field per step.
+pub(crate) fn compose_into(a: &[Vector3<f64>], b: &[Vector3<f64>], dims: [usize; 3], out: &mut [Vector3<f64>]) {
     out.par_chunks_mut(dims[0]).zip(b.par_chunks(dims[0])).enumerate().for_each(|(row, (o, brow))| {
         let (j, k) = ((row % dims[1]) as f64, (row / dims[1]) as f64);
         for (i, (oi, bi)) in o.iter_mut().zip(brow).enumerate() {
             *oi = bi + sample_field(a, dims, &(Vector3::new(i as f64, j, k) + bi));
         }
     });
-    out
 }
 
 /// Largest vector length of a field (max is order independent).
@@ -265,22 +346,25 @@ mod tests {
     use super::*;
 
     #[test]
-    fn box_sum_equals_the_brute_force_window_sum() {
+    fn box_sums_equal_the_brute_force_window_sums() {
         let dims = [7, 6, 5];
         let data: Vec<f64> = (0..210).map(|n| ((n * 37) % 11) as f64 - 4.0).collect();
         let r = [2, 1, 3];
-        let got = box_sum(&data, dims, r);
+        let got = box_sums(dims, r, |n| [data[n], data[n] * data[n]]);
         for (n, got_n) in got.iter().enumerate() {
             let c = ijk(dims, n);
-            let mut want = 0.0;
+            let mut want = [0.0; 2];
             for (m, v) in data.iter().enumerate() {
                 let d = ijk(dims, m);
                 if (0..3).all(|a| d[a].abs_diff(c[a]) <= r[a]) {
-                    want += v;
+                    want[0] += v;
+                    want[1] += v * v;
                 }
             }
             assert_eq!(*got_n, want, "voxel {c:?}");
         }
+        let flat = box_sums(dims, [1, 0, 0], |n| [data[n]]);
+        assert_eq!(flat[index(dims, 3, 2, 1)][0], (2..=4).map(|i| data[index(dims, i, 2, 1)]).sum::<f64>());
     }
 
     #[test]

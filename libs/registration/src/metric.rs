@@ -8,7 +8,7 @@
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use crate::grid::{box_sum, ordered_sum};
+use crate::grid::{box_sums, ordered_sum};
 
 /// The similarity metric.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -63,42 +63,34 @@ fn ssd(f: &[f64], m: &[f64], mask: Option<&[f64]>) -> MetricEval {
 fn ncc(dims: [usize; 3], f: &[f64], m: &[f64], mask: Option<&[f64]>, radius: [usize; 3]) -> MetricEval {
     let len = f.len();
     let n_win = radius.iter().map(|r| (2 * r + 1) as f64).product::<f64>();
-    let products: [Vec<f64>; 5] = [
-        f.to_vec(),
-        m.to_vec(),
-        f.par_iter().map(|v| v * v).collect(),
-        m.par_iter().map(|v| v * v).collect(),
-        f.par_iter().zip(m.par_iter()).map(|(a, b)| a * b).collect(),
-    ];
-    let sums: Vec<Vec<f64>> = products.par_iter().map(|p| box_sum(p, dims, radius)).collect();
-    let (sf, sm, sff, smm, sfm) = (&sums[0], &sums[1], &sums[2], &sums[3], &sums[4]);
-    // Per window: ncc and the three adjoint coefficients (zero outside the mask).
-    let per_window: Vec<[f64; 4]> = (0..len)
-        .into_par_iter()
-        .map(|n| {
-            let w = mask_at(mask, n);
-            if w == 0.0 {
-                return [0.0; 4];
-            }
-            let cov = n_win * sfm[n] - sf[n] * sm[n];
-            let var_f = n_win * sff[n] - sf[n] * sf[n] + NCC_VARIANCE_EPSILON;
-            let var_m = n_win * smm[n] - sm[n] * sm[n] + NCC_VARIANCE_EPSILON;
-            let q_fm = cov.abs() / (var_f * var_m);
-            let value = cov * q_fm;
-            let q_m = value / var_m;
-            [value, n_win * q_fm, n_win * q_m, sm[n] * q_m - sf[n] * q_fm]
-        })
-        .collect();
-    let [total, count] = ordered_sum(len, |n| [per_window[n][0], mask_at(mask, n)]);
+    let sums = box_sums(dims, radius, |n| [f[n], m[n], f[n] * f[n], m[n] * m[n], f[n] * m[n]]);
+    // Per window: ncc and the three adjoint coefficients (zero outside the mask); cheap
+    // enough to evaluate twice rather than store.
+    let window = |n: usize| -> [f64; 4] {
+        let w = mask_at(mask, n);
+        if w == 0.0 {
+            return [0.0; 4];
+        }
+        let [sf, sm, sff, smm, sfm] = sums[n];
+        let cov = n_win * sfm - sf * sm;
+        let var_f = n_win * sff - sf * sf + NCC_VARIANCE_EPSILON;
+        let var_m = n_win * smm - sm * sm + NCC_VARIANCE_EPSILON;
+        let q_fm = cov.abs() / (var_f * var_m);
+        let value = cov * q_fm;
+        let q_m = value / var_m;
+        [value, n_win * q_fm, n_win * q_m, sm * q_m - sf * q_fm]
+    };
+    let [total, count] = ordered_sum(len, |n| [window(n)[0], mask_at(mask, n)]);
     if count <= 0.0 {
         return MetricEval { cost: 0.0, dcost_dm: vec![0.0; len] };
     }
-    let coefficient = |c: usize| -> Vec<f64> {
-        let v: Vec<f64> = per_window.par_iter().map(|w| w[c]).collect();
-        box_sum(&v, dims, radius)
-    };
-    let (z1, z2, z3) = (coefficient(1), coefficient(2), coefficient(3));
-    let dcost_dm = (0..len).into_par_iter().map(|n| -2.0 * (z1[n] * f[n] - z2[n] * m[n] + z3[n]) / count).collect();
+    let z = box_sums(dims, radius, |n| {
+        let [_, a, b, c] = window(n);
+        [a, b, c]
+    });
+    drop(sums);
+    let dcost_dm =
+        (0..len).into_par_iter().map(|n| -2.0 * (z[n][0] * f[n] - z[n][1] * m[n] + z[n][2]) / count).collect();
     MetricEval { cost: -total / count, dcost_dm }
 }
 

@@ -4,49 +4,56 @@
 use nalgebra::{Matrix3, Vector3};
 use rayon::prelude::*;
 
-use crate::grid::{compose, ijk, index, Field};
+use crate::grid::{compose_into, Field};
 
 /// `exp(u) = (Id + u)^(2^steps)` for the root `u` (Greedy's `vimg_exp`: `steps`
 /// squarings `w ← w + w∘(Id + w)` from `w = u`, no division inside). Fields are
 /// extended constantly beyond the border (see `grid::sample_field`).
 pub(crate) fn exp_root(u: &[Vector3<f64>], dims: [usize; 3], steps: u32) -> Field {
     let mut w = u.to_vec();
+    let mut next = if steps > 0 { u.to_vec() } else { Vec::new() };
     for _ in 0..steps {
-        w = compose(&w, &w, dims);
+        compose_into(&w, &w, dims, &mut next);
+        std::mem::swap(&mut w, &mut next);
     }
     w
 }
 
-/// Jacobian of a field (voxel units) at voxel n by central differences, one-sided at
-/// the border (Greedy uses `itk::GradientImageFilter`: central, spacing ignored).
-fn jacobian(u: &[Vector3<f64>], dims: [usize; 3], n: usize) -> Matrix3<f64> {
-    let c = ijk(dims, n);
+/// Jacobian of a field (voxel units) at voxel `n` = (i, j, k) by central differences,
+/// one-sided at the border (Greedy uses `itk::GradientImageFilter`: central, spacing ignored).
+fn jacobian(u: &[Vector3<f64>], dims: [usize; 3], n: usize, c: [usize; 3]) -> Matrix3<f64> {
+    let stride = [1, dims[0], dims[0] * dims[1]];
     let mut jac = Matrix3::zeros();
     for axis in 0..3 {
         if dims[axis] < 2 {
             continue;
         }
-        let at = |q: usize| {
-            let mut p = c;
-            p[axis] = q;
-            u[index(dims, p[0], p[1], p[2])]
-        };
-        let lo = c[axis].saturating_sub(1);
-        let hi = (c[axis] + 1).min(dims[axis] - 1);
-        let d = (at(hi) - at(lo)) / (hi - lo) as f64;
+        let back = usize::from(c[axis] > 0);
+        let ahead = usize::from(c[axis] + 1 < dims[axis]);
+        let d = (u[n + ahead * stride[axis]] - u[n - back * stride[axis]]) / (back + ahead) as f64;
         jac.set_column(axis, &d);
     }
     jac
 }
 
-/// The Lie bracket `[u, v] = (Du) v − (Dv) u`.
+/// The Lie bracket `[u, v] = (Du) v − (Dv) u`, row by row (no index division per voxel).
 pub(crate) fn lie_bracket(u: &[Vector3<f64>], v: &[Vector3<f64>], dims: [usize; 3]) -> Field {
-    (0..u.len()).into_par_iter().map(|n| jacobian(u, dims, n) * v[n] - jacobian(v, dims, n) * u[n]).collect()
+    let mut out = vec![Vector3::zeros(); u.len()];
+    out.par_chunks_mut(dims[0]).enumerate().for_each(|(row, o)| {
+        let (j, k) = (row % dims[1], row / dims[1]);
+        for (i, b) in o.iter_mut().enumerate() {
+            let n = row * dims[0] + i;
+            let c = [i, j, k];
+            *b = jacobian(u, dims, n, c) * v[n] - jacobian(v, dims, n, c) * u[n];
+        }
+    });
+    out
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::grid::{ijk, index};
 
     fn field(dims: [usize; 3], f: impl Fn(f64, f64, f64) -> Vector3<f64>) -> Field {
         (0..dims[0] * dims[1] * dims[2])
