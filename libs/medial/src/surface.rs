@@ -107,6 +107,23 @@ fn smooth_curve(v: &[f64]) -> Vec<f64> {
         .collect()
 }
 
+/// Fraction of the columns at each end within which a pinch cuts the tip off.
+const TIP_FRACTION: f64 = 0.15;
+
+/// Where to cut the two tips: past the pinch (a column narrower than `min_width`) nearest
+/// the middle within the end [`TIP_FRACTION`] of the columns; (0, n) without pinches. A label thickened near a
+/// commissure can let the free edge cross the hinge and reopen beyond: the small lobe past
+/// such a pinch is not leaflet, and widening the pinch would leave a one-triangle neck
+/// with kinked boundaries (sharp triangles). Pinches further in are widened instead.
+fn tip_cuts(widths: &[f64], min_width: f64) -> (usize, usize) {
+    let n = widths.len();
+    let reach = (TIP_FRACTION * n as f64).floor() as usize;
+    let narrow = |k: usize| widths[k] < min_width;
+    let a = (0..reach.min(n)).rev().find(|&k| narrow(k)).map_or(0, |k| k + 1);
+    let b = (n.saturating_sub(reach)..n).find(|&k| narrow(k)).unwrap_or(n);
+    (a, b.max(a))
+}
+
 impl LeafletSurface {
     pub fn build(axis: ValveAxis, s: &SheetSamples, settings: &SurfaceSettings) -> Result<Self, MedialError> {
         let label = s.label;
@@ -211,11 +228,10 @@ impl LeafletSurface {
             (s.point(psi, s.upper[k]) - s.point(psi, s.lower[k])).norm() * (s.upper[k] - s.lower[k]).signum()
         };
         let widths: Vec<f64> = (0..n).map(|k| width(self, k)).collect();
-        let mut a = 0;
+        let (mut a, mut b) = tip_cuts(&widths, settings.min_width_mm);
         while a < n && widths[a] < settings.min_width_mm {
             a += 1;
         }
-        let mut b = n;
         while b > a && widths[b - 1] < settings.min_width_mm {
             b -= 1;
         }
@@ -320,5 +336,29 @@ impl crate::remesh::Projector for LeafletSurface {
             return self.point(end, h);
         }
         self.point(psi, self.curve_height(curve & UPPER != 0, psi))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::tip_cuts;
+
+    #[test]
+    fn a_lobe_past_a_pinch_near_a_tip_is_cut_off() {
+        // 20 columns, so each end region holds 3: a lobe at the left (columns 0-1, pinch at
+        // 2) goes; the pinch at column 10 is too far in and stays (to be widened).
+        let mut widths = vec![5.0; 20];
+        widths[0] = 0.2;
+        widths[1] = 1.0;
+        widths[2] = -0.1;
+        widths[10] = 0.1;
+        widths[19] = 0.3;
+        assert_eq!(tip_cuts(&widths, 0.4), (3, 19));
+        widths[18] = 0.3;
+        widths[17] = 0.9;
+        widths[16] = 0.35;
+        // Right region 17..20: the pinch at 18 nearest the middle cuts; 16 lies further in.
+        assert_eq!(tip_cuts(&widths, 0.4), (3, 18));
+        assert_eq!(tip_cuts(&[5.0; 20], 0.4), (0, 20));
     }
 }

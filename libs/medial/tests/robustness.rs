@@ -130,10 +130,8 @@ fn uneven_thickness_is_tolerated() {
         }
     }
     let r = check(&seg, "uneven thickness");
-    // Known shortfall: the thickened label makes the hinge steeper where a commissure tip
-    // is cut off (the cut runs along the angle-height grid), leaving a 16° corner.
-    assert!(r.min_angle >= 15.0, "{}", r.min_angle);
-    assert_all(&r, "uneven thickness", &["min angle ≥ 20°"]);
+    assert!(r.min_angle >= 20.0, "{}", r.min_angle);
+    assert_all(&r, "uneven thickness", &[]);
 }
 
 #[test]
