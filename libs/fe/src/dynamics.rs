@@ -254,10 +254,12 @@ fn advance(
     }
     let c_mass = k.alpha_m / (k.beta * dt * dt);
     // Residual (and tangent values) at y.
-    let evaluate = |system: &System, y: &[Vector3<f64>], with_tangent: bool| -> Result<Evaluated, String> {
-        let mid: Vec<Vector3<f64>> = (0..n).map(|i| s.x[i] * (1.0 - k.alpha_f) + y[i] * k.alpha_f).collect();
-        let terms = model.face_terms(&mid, pressure, with_tangent).map_err(|e| e.to_string())?;
-        let mut assembled = system.assemble(model, &terms);
+    let mid_point = |y: &[Vector3<f64>]| -> Vec<Vector3<f64>> {
+        (0..n).map(|i| s.x[i] * (1.0 - k.alpha_f) + y[i] * k.alpha_f).collect()
+    };
+    let evaluate = |system: &mut System, y: &[Vector3<f64>], with_tangent: bool| -> Result<Evaluated, String> {
+        let mid = mid_point(y);
+        let mut assembled = model.assemble(system, &mid, pressure, with_tangent).map_err(|e| e.to_string())?;
         for (g, &f) in system.dof_to_free.iter().enumerate() {
             if f != u32::MAX {
                 let (i, c) = (g / 3, g % 3);
@@ -286,7 +288,7 @@ fn advance(
         system.solve(&values, &mut d).map_err(|e| (r, f64::NAN, e.to_string()))?;
         let energy = d.iter().zip(&residual).map(|(a, b)| a * b).sum::<f64>().abs();
         let e_first = *e0.get_or_insert(energy);
-        let mut alpha = 1.0;
+        let mut alpha = model.contact_step_limit(system, &mid_point(&y), &d, k.alpha_f);
         let mut accepted = None;
         for _ in 0..10 {
             let mut trial = y.clone();
@@ -309,6 +311,9 @@ fn advance(
         let converged_d = step_norm <= settings.displacement_tolerance * total.max(1e-300);
         let converged_e = energy <= settings.energy_tolerance * e_first.max(1e-300);
         if (converged_d && (converged_r || converged_e)) || r <= settings.absolute_residual {
+            if let Some(gap) = model.contact_violation(&y) {
+                return Err((r, step_norm, format!("end-of-step contact gap {gap:.4} mm: the step overshoots")));
+            }
             let (_, _, strain) = evaluate(system, &y, false).map_err(|e| (r, step_norm, e))?;
             let a_new: Vec<Vector3<f64>> = (0..n).map(|i| (y[i] - predictor[i]) / (k.beta * dt * dt)).collect();
             let v_new: Vec<Vector3<f64>> =

@@ -18,10 +18,14 @@
 //! with twist is overestimated (up to 1.75× on alternating-diagonal grids, ≈1.2× on a 25 %
 //! jittered grid). The membrane, which carries the closing valve, is unaffected.
 //!
-//! Not (yet) here: contact between leaflets, the FEBio `.feb` export, the CLI.
+//! Contact ([`contact`], optional): penalty on vertex–triangle mid-surface distances with a
+//! thickness offset, spatial-hash search at every evaluation, a step limiter in the line search.
+//!
+//! Not (yet) here: edge–edge contact, the FEBio `.feb` export, the CLI.
 //! Units: mm, N, MPa, tonne/mm³, s.
 
 pub mod bending;
+pub mod contact;
 pub mod dynamics;
 mod error;
 pub mod frames;
@@ -33,6 +37,7 @@ pub mod pressure;
 pub mod statics;
 mod system;
 
+pub use contact::ContactSettings;
 pub use dynamics::{solve_dynamic, DynamicLoads, DynamicRun, DynamicSettings, Frame, Integrator};
 pub use error::FeError;
 pub use frames::{frame_mesh, write_frames};
@@ -40,6 +45,8 @@ pub use material::{Compressibility, LeeSacks, MaterialError, MembraneResponse, V
 pub use model::{AnnulusSupport, FaceState, ShellModel, ShellSettings, SymmetryPlane};
 pub use statics::{solve_static, Constraints, Loads, StaticSettings, StaticSolution, StepReport};
 
+#[cfg(test)]
+mod contact_tests;
 #[cfg(test)]
 mod dynamics_tests;
 #[cfg(test)]

@@ -8,9 +8,11 @@ use rayon::prelude::*;
 use vt_mesh::{BoundaryTag, TriMesh};
 
 use crate::bending::{BendingReference, EdgeKind};
+use crate::contact::{contact_terms, step_limit, ContactGeometry, ContactSettings};
 use crate::material::LeeSacks;
 use crate::membrane::MembraneReference;
 use crate::pressure::{pressure_force, pressure_stiffness};
+use crate::system::{Assembled, System};
 use crate::FeError;
 
 /// Rotational support of boundary edges whose two vertices are both `Attached`.
@@ -40,12 +42,21 @@ pub struct ShellSettings {
     /// Kirchhoff–Love bending on (true) or a pure membrane (false).
     pub bending: bool,
     pub annulus: AnnulusSupport,
+    /// Mid-surface contact (between leaflets and within a leaflet away from its neighbourhood);
+    /// `None` (the default) turns it off.
+    pub contact: Option<ContactSettings>,
 }
 
 impl Default for ShellSettings {
-    /// Adult defaults of the paper (h = 1.2 mm, Lee–Sacks), bending on, hinged annulus.
+    /// Adult defaults of the paper (h = 1.2 mm, Lee–Sacks), bending on, hinged annulus, no contact.
     fn default() -> Self {
-        ShellSettings { thickness: 1.2, material: LeeSacks::default(), bending: true, annulus: AnnulusSupport::Hinged }
+        ShellSettings {
+            thickness: 1.2,
+            material: LeeSacks::default(),
+            bending: true,
+            annulus: AnnulusSupport::Hinged,
+            contact: None,
+        }
     }
 }
 
@@ -84,6 +95,7 @@ pub struct ShellModel {
     pub(crate) faces: Vec<Face>,
     pub(crate) settings: ShellSettings,
     pub(crate) boundary: Vec<BoundaryTag>,
+    pub(crate) contact: Option<(ContactSettings, ContactGeometry)>,
 }
 
 impl ShellModel {
@@ -160,7 +172,14 @@ impl ShellModel {
             }
             faces.push(Face { stencil, membrane, bending });
         }
-        Ok(ShellModel { reference, faces, settings, boundary: mesh.boundary.clone() })
+        let contact = match settings.contact {
+            Some(c) => {
+                c.validate()?;
+                Some((c, ContactGeometry::new(&reference, tris, mesh.leaflet.clone())))
+            }
+            None => None,
+        };
+        Ok(ShellModel { reference, faces, settings, boundary: mesh.boundary.clone(), contact })
     }
 
     pub fn vertex_count(&self) -> usize {
@@ -187,6 +206,62 @@ impl ShellModel {
         with_tangent: bool,
     ) -> Result<Vec<FaceTerms>, FeError> {
         self.faces.par_iter().enumerate().map(|(f, face)| self.one_face(f, face, x, pressure, with_tangent)).collect()
+    }
+
+    /// Face terms and contact terms assembled into the free residual (and tangent values). The
+    /// sparse pattern grows when contact couples new vertices (hence `&mut System`).
+    pub(crate) fn assemble(
+        &self,
+        system: &mut System,
+        x: &[Vector3<f64>],
+        pressure: f64,
+        with_tangent: bool,
+    ) -> Result<Assembled, FeError> {
+        let terms = self.face_terms(x, pressure, with_tangent)?;
+        let pairs = match &self.contact {
+            Some((settings, geometry)) => contact_terms(geometry, settings, &self.reference, x, with_tangent)?,
+            None => Vec::new(),
+        };
+        if with_tangent {
+            system.ensure_contact_pattern(self, &pairs);
+        }
+        let mut assembled = system.assemble(self, &terms);
+        system.add_contact(&mut assembled, &pairs)?;
+        Ok(assembled)
+    }
+
+    /// Largest factor α ≤ 1 of the free-DOF step `d` (scaled by `scale` into the positions x
+    /// where contact is evaluated) that keeps every contact distance from closing by more than
+    /// the step fraction; 1 without contact.
+    pub(crate) fn contact_step_limit(&self, system: &System, x: &[Vector3<f64>], d: &[f64], scale: f64) -> f64 {
+        let Some((settings, geometry)) = &self.contact else { return 1.0 };
+        let mut step = vec![Vector3::zeros(); x.len()];
+        system.add_free(&mut step, d, scale);
+        step_limit(geometry, settings, &self.reference, x, &step)
+    }
+
+    /// Minimum distance over admissible vertex–triangle pairs closer than `radius` at x
+    /// (`None` without contact or without such pairs): the contact gap measure of the tests.
+    pub fn min_contact_distance(&self, x: &[Vector3<f64>], radius: f64) -> Option<f64> {
+        let (settings, geometry) = self.contact.as_ref()?;
+        let pairs = crate::contact::close_pairs(geometry, settings, &self.reference, x, radius);
+        pairs.iter().map(|p| p.2).reduce(f64::min)
+    }
+
+    /// The smallest pair distance at x when it is below (1 − penetration_tolerance) ξ.
+    pub(crate) fn contact_violation(&self, x: &[Vector3<f64>]) -> Option<f64> {
+        let (settings, geometry) = self.contact.as_ref()?;
+        let limit = (1.0 - settings.penetration_tolerance) * settings.offset;
+        let pairs = crate::contact::close_pairs(geometry, settings, &self.reference, x, limit);
+        pairs.iter().map(|p| p.2).reduce(f64::min)
+    }
+
+    /// Number of vertex–triangle pairs of *different* leaflets inside the activation distance
+    /// at x (0 without contact): leaflets coapt when this is > 0.
+    pub fn coapting_pairs(&self, x: &[Vector3<f64>]) -> usize {
+        let Some((settings, geometry)) = &self.contact else { return 0 };
+        let pairs = crate::contact::close_pairs(geometry, settings, &self.reference, x, settings.activation());
+        pairs.iter().filter(|&&(v, t, _)| geometry.vertex_leaflet[v].is_some_and(|l| l != geometry.leaflet[t])).count()
     }
 
     fn one_face(

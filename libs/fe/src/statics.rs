@@ -209,9 +209,8 @@ fn apply_nodal(
 }
 
 /// Residual norm at `x`, or `None` when a triangle inverts or the material overflows.
-fn residual_norm(model: &ShellModel, system: &System, x: &[Vector3<f64>], load: &StepLoad) -> Option<f64> {
-    let terms = model.face_terms(x, load.pressure, false).ok()?;
-    let mut residual = system.assemble(model, &terms).residual;
+fn residual_norm(model: &ShellModel, system: &mut System, x: &[Vector3<f64>], load: &StepLoad) -> Option<f64> {
+    let mut residual = model.assemble(system, x, load.pressure, false).ok()?.residual;
     apply_nodal(system, load, &mut residual, x, &model.reference);
     let r = norm(&residual);
     r.is_finite().then_some(r)
@@ -228,8 +227,8 @@ fn newton(
     let mut r0 = None;
     let mut last_step = f64::NAN;
     for iteration in 0..=settings.max_iterations {
-        let terms = model.face_terms(x, load.pressure, true).map_err(|e| fail(f64::NAN, last_step, e.to_string()))?;
-        let mut assembled = system.assemble(model, &terms);
+        let mut assembled =
+            model.assemble(system, x, load.pressure, true).map_err(|e| fail(f64::NAN, last_step, e.to_string()))?;
         assembled.energy -= apply_nodal(system, load, &mut assembled.residual, x, &model.reference);
         let r = norm(&assembled.residual);
         let r_first = *r0.get_or_insert(r);
@@ -250,7 +249,7 @@ fn newton(
         if last_step <= settings.displacement_tolerance * displacement && r <= 1e-4 * r_first {
             return Ok(StepReport { load_factor: 0.0, iterations: iteration, residual: r, energy: assembled.energy });
         }
-        let mut alpha = 1.0;
+        let mut alpha = model.contact_step_limit(system, x, &d, 1.0);
         let mut accepted = false;
         for _ in 0..settings.max_line_search {
             let mut trial = x.to_vec();

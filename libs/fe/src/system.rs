@@ -8,7 +8,11 @@
 use faer::sparse::linalg::solvers::{Llt, Lu, SymbolicLlt, SymbolicLu};
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMat};
 use faer::Side;
+use std::collections::BTreeSet;
+
 use nalgebra::Vector3;
+
+use crate::contact::PairTerms;
 
 use crate::model::{FaceTerms, ShellModel};
 use crate::FeError;
@@ -25,6 +29,8 @@ pub(crate) struct System {
     positions: Vec<[u32; 324]>,
     llt: Option<SymbolicLlt<usize>>,
     lu: Option<SymbolicLu<usize>>,
+    /// Vertex pairs (lower, higher) coupled by contact, beyond the face stencils.
+    couplings: BTreeSet<(usize, usize)>,
 }
 
 /// Assembled residual (internal − external forces on free DOFs) and tangent values.
@@ -48,48 +54,56 @@ impl System {
                 free_count += 1;
             }
         }
-        let stencil_dofs = |face: &crate::model::Face| -> [u32; 18] {
-            std::array::from_fn(|k| face.stencil[k / 3].map_or(NONE, |v| dof_to_free[3 * v + k % 3]))
-        };
-        let mut pairs: Vec<(u32, u32)> = Vec::new();
-        for face in &model.faces {
-            let dofs = stencil_dofs(face);
-            for &c in dofs.iter().filter(|&&d| d != NONE) {
-                for &r in dofs.iter().filter(|&&d| d != NONE) {
-                    pairs.push((c, r));
+        let (pattern, positions) = build_pattern(model, &dof_to_free, free_count, &BTreeSet::new());
+        Ok(System { dof_to_free, free_count, pattern, positions, llt: None, lu: None, couplings: BTreeSet::new() })
+    }
+
+    /// Makes room in the sparse pattern for the vertex couplings of the contact pairs. The
+    /// pattern only grows (couplings are kept once seen), so the symbolic factorisation is
+    /// redone only when a new vertex pair comes into contact.
+    pub fn ensure_contact_pattern(&mut self, model: &ShellModel, pairs: &[PairTerms]) {
+        let mut changed = false;
+        for pair in pairs {
+            let p = pair.vertices[0];
+            for &q in &pair.vertices[1..] {
+                changed |= self.couplings.insert((p.min(q), p.max(q)));
+            }
+        }
+        if changed {
+            let (pattern, positions) = build_pattern(model, &self.dof_to_free, self.free_count, &self.couplings);
+            self.pattern = pattern;
+            self.positions = positions;
+            self.llt = None;
+            self.lu = None;
+        }
+    }
+
+    /// Adds the contact pair terms (in their order) to an assembled system. Tangent entries
+    /// need the pattern made by [`System::ensure_contact_pattern`] for these pairs.
+    pub fn add_contact(&self, assembled: &mut Assembled, pairs: &[PairTerms]) -> Result<(), FeError> {
+        let col_ptr = self.pattern.col_ptr();
+        let row_idx = self.pattern.row_idx();
+        for pair in pairs {
+            assembled.energy += pair.energy;
+            let dofs: [u32; 12] = std::array::from_fn(|k| self.dof_to_free[3 * pair.vertices[k / 3] + k % 3]);
+            for (k, &d) in dofs.iter().enumerate() {
+                if d != NONE {
+                    assembled.residual[d as usize] += pair.gradient[k];
+                }
+            }
+            if let (Some(vals), Some(h)) = (assembled.values.as_mut(), &pair.hessian) {
+                for (j, &c) in dofs.iter().enumerate().filter(|(_, &c)| c != NONE) {
+                    let (lo, hi) = (col_ptr[c as usize], col_ptr[c as usize + 1]);
+                    for (i, &r) in dofs.iter().enumerate().filter(|(_, &r)| r != NONE) {
+                        let k = row_idx[lo..hi].binary_search(&(r as usize)).map_err(|_| {
+                            FeError::LinearSolve(format!("contact coupling ({r}, {c}) missing from the sparse pattern"))
+                        })?;
+                        vals[lo + k] += h[(i, j)];
+                    }
                 }
             }
         }
-        pairs.sort_unstable();
-        pairs.dedup();
-        let mut col_ptr = vec![0usize; free_count + 1];
-        for &(c, _) in &pairs {
-            col_ptr[c as usize + 1] += 1;
-        }
-        for c in 0..free_count {
-            col_ptr[c + 1] += col_ptr[c];
-        }
-        let row_idx: Vec<usize> = pairs.iter().map(|&(_, r)| r as usize).collect();
-        let positions = model
-            .faces
-            .iter()
-            .map(|face| {
-                let dofs = stencil_dofs(face);
-                let mut pos = [NONE; 324];
-                for (j, &c) in dofs.iter().enumerate() {
-                    for (i, &r) in dofs.iter().enumerate() {
-                        if c != NONE && r != NONE {
-                            let (lo, hi) = (col_ptr[c as usize], col_ptr[c as usize + 1]);
-                            let k = row_idx[lo..hi].binary_search(&(r as usize)).map(|k| k + lo);
-                            pos[18 * j + i] = k.map_or(NONE, |k| k as u32);
-                        }
-                    }
-                }
-                pos
-            })
-            .collect();
-        let pattern = SymbolicSparseColMat::new_checked(free_count, free_count, col_ptr, None, row_idx);
-        Ok(System { dof_to_free, free_count, pattern, positions, llt: None, lu: None })
+        Ok(())
     }
 
     /// Sums the face terms into the free residual and (if present) the tangent values.
@@ -179,4 +193,61 @@ impl System {
             }
         }
     }
+}
+
+/// The CSC pattern of the face stencils plus the contact couplings, and the value position of
+/// every (i, j) stencil entry of every face.
+fn build_pattern(
+    model: &ShellModel,
+    dof_to_free: &[u32],
+    free_count: usize,
+    couplings: &BTreeSet<(usize, usize)>,
+) -> (SymbolicSparseColMat<usize>, Vec<[u32; 324]>) {
+    let stencil_dofs = |face: &crate::model::Face| -> [u32; 18] {
+        std::array::from_fn(|k| face.stencil[k / 3].map_or(NONE, |v| dof_to_free[3 * v + k % 3]))
+    };
+    let mut pairs: Vec<(u32, u32)> = Vec::new();
+    let mut add_all = |dofs: &[u32]| {
+        for &c in dofs.iter().filter(|&&d| d != NONE) {
+            for &r in dofs.iter().filter(|&&d| d != NONE) {
+                pairs.push((c, r));
+            }
+        }
+    };
+    for face in &model.faces {
+        add_all(&stencil_dofs(face));
+    }
+    for &(a, b) in couplings {
+        let dofs: [u32; 6] = std::array::from_fn(|k| dof_to_free[3 * [a, b][k / 3] + k % 3]);
+        add_all(&dofs);
+    }
+    pairs.sort_unstable();
+    pairs.dedup();
+    let mut col_ptr = vec![0usize; free_count + 1];
+    for &(c, _) in &pairs {
+        col_ptr[c as usize + 1] += 1;
+    }
+    for c in 0..free_count {
+        col_ptr[c + 1] += col_ptr[c];
+    }
+    let row_idx: Vec<usize> = pairs.iter().map(|&(_, r)| r as usize).collect();
+    let positions = model
+        .faces
+        .iter()
+        .map(|face| {
+            let dofs = stencil_dofs(face);
+            let mut pos = [NONE; 324];
+            for (j, &c) in dofs.iter().enumerate() {
+                for (i, &r) in dofs.iter().enumerate() {
+                    if c != NONE && r != NONE {
+                        let (lo, hi) = (col_ptr[c as usize], col_ptr[c as usize + 1]);
+                        let k = row_idx[lo..hi].binary_search(&(r as usize)).map(|k| k + lo);
+                        pos[18 * j + i] = k.map_or(NONE, |k| k as u32);
+                    }
+                }
+            }
+            pos
+        })
+        .collect();
+    (SymbolicSparseColMat::new_checked(free_count, free_count, col_ptr, None, row_idx), positions)
 }

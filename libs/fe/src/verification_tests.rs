@@ -190,7 +190,7 @@ fn disc_deflection(rings: usize, thickness: f64, p_mmhg: f64, material: LeeSacks
     let mesh = disc(rings, 10.0);
     let annulus =
         if std::env::var("HINGE").is_ok() { crate::AnnulusSupport::Hinged } else { crate::AnnulusSupport::Clamped };
-    let settings = ShellSettings { thickness, material, bending, annulus };
+    let settings = ShellSettings { thickness, material, bending, annulus, contact: None };
     let model = ShellModel::new(&mesh, settings).unwrap();
     let constraints = Constraints::attached_ramped(&model, vec![Vector3::zeros(); mesh.vertices.len()]).unwrap();
     // Start from a shallow paraboloid: a flat membrane has no transverse stiffness.
@@ -428,7 +428,8 @@ fn clamped_disc_with_bending_next_to_febio() {
 /// Centre deflection of the disc (A = 10, h = 1.2, default Lee–Sacks) under a tiny pressure.
 fn linear_disc(rings: usize, annulus: crate::AnnulusSupport, q: f64) -> f64 {
     let mesh = disc(rings, 10.0);
-    let settings = ShellSettings { thickness: 1.2, material: LeeSacks::default(), bending: true, annulus };
+    let settings =
+        ShellSettings { thickness: 1.2, material: LeeSacks::default(), bending: true, annulus, contact: None };
     let model = ShellModel::new(&mesh, settings).unwrap();
     let constraints = Constraints::attached_ramped(&model, vec![Vector3::zeros(); mesh.vertices.len()]).unwrap();
     let st = StaticSettings { initial_steps: 1, absolute_residual: 1e-14, ..Default::default() };
