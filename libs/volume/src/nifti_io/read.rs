@@ -115,7 +115,7 @@ fn read_frame_bytes(path: &Path, frame: Option<usize>) -> Result<(NiftiInfo, Vec
 }
 
 /// Decodes stored values as f64 (exact for every supported type) and maps them.
-fn decode<R: Send>(bytes: &[u8], info: &NiftiInfo, f: impl Fn(f64) -> R + Sync) -> Vec<R> {
+pub(super) fn decode<R: Send>(bytes: &[u8], info: &NiftiInfo, f: impl Fn(f64) -> R + Sync) -> Vec<R> {
     macro_rules! typed {
         ($t:ty) => {{
             const N: usize = std::mem::size_of::<$t>();

@@ -104,37 +104,11 @@ pub fn read_vector3(path: impl AsRef<Path>) -> Result<Volume<[f64; 3]>, VolumeEr
             format!("truncated: header claims {required} bytes, the file holds {}", 348 + skipped + bytes.len() as u64),
         ));
     }
-    let values = decode(&bytes, &info);
+    let (slope, inter) = (info.scl_slope, info.scl_inter);
+    let values = super::read::decode(&bytes, &info, |v| slope * v + inter);
     let n = info.frame_voxels();
     let data = (0..n).into_par_iter().map(|v| [values[v], values[n + v], values[2 * n + v]]).collect();
     Volume::from_vec(info.geometry, data)
-}
-
-/// Stored values as f64 with the header's scaling.
-fn decode(bytes: &[u8], info: &NiftiInfo) -> Vec<f64> {
-    let (slope, inter, big) = (info.scl_slope, info.scl_inter, info.big_endian);
-    macro_rules! typed {
-        ($t:ty) => {{
-            const N: usize = std::mem::size_of::<$t>();
-            bytes
-                .par_chunks_exact(N)
-                .map(|c| {
-                    let mut a = [0u8; N];
-                    a.copy_from_slice(c);
-                    let v = if big { <$t>::from_be_bytes(a) } else { <$t>::from_le_bytes(a) };
-                    slope * v as f64 + inter
-                })
-                .collect()
-        }};
-    }
-    match info.datatype {
-        VoxelType::U8 => typed!(u8),
-        VoxelType::I16 => typed!(i16),
-        VoxelType::U16 => typed!(u16),
-        VoxelType::I32 => typed!(i32),
-        VoxelType::F32 => typed!(f32),
-        VoxelType::F64 => typed!(f64),
-    }
 }
 
 /// Writes a 3-component vector image as ITK does: float32, `dim = (5, nx, ny, nz, 1, 3)`,
