@@ -40,6 +40,7 @@ enum Command {
     Medial(commands::medial::Args),
     Register(commands::register::Args),
     Greedy(commands::greedy::Args),
+    Simulate(commands::simulate::Args),
 }
 
 fn main() -> ExitCode {
@@ -54,6 +55,7 @@ fn main() -> ExitCode {
         Command::Medial(a) => commands::medial::run(a, &bars),
         Command::Register(a) => commands::register::run(a, &bars),
         Command::Greedy(a) => commands::greedy::run(a, &bars),
+        Command::Simulate(a) => commands::simulate::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

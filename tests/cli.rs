@@ -195,3 +195,44 @@ fn phantom_is_reproducible_bit_for_bit_and_seed_dependent() {
         |files: &[(PathBuf, Vec<u8>)]| files.iter().find(|f| f.0 == Path::new("open.nii.gz")).unwrap().1.clone();
     assert_ne!(image(&a), image(&c), "another seed must give another image");
 }
+
+#[test]
+fn simulate_refuses_a_mesh_without_an_annulus() {
+    let dir = tempfile::tempdir().unwrap();
+    let mesh = vt_mesh::TriMesh::new(
+        vec![[0.0, 0.0, 0.0].into(), [1.0, 0.0, 0.0].into(), [0.0, 1.0, 0.0].into()],
+        vec![[0, 1, 2]],
+        1,
+    )
+    .unwrap();
+    let p = dir.path().join("untagged.vtk");
+    vt_mesh::write_mesh_auto(&p, &mesh).unwrap();
+    let out = valvetrack(&[&"simulate", &p, &"--out", &dir.path().join("sim")]);
+    assert_clear_error(&out, &["untagged.vtk", "attached"]);
+}
+
+#[test]
+fn simulate_closes_a_coarse_valve_without_interpenetration() {
+    let dir = tempfile::tempdir().unwrap();
+    let spec = vt_phantom::PhantomSpec {
+        radial_intervals: 6,
+        ..vt_phantom::PhantomSpec::new(vt_phantom::ValveType::Tav, vt_phantom::Age::Adult)
+    };
+    let phantom = vt_phantom::Phantom::build(&spec).unwrap();
+    let p = dir.path().join("open.vtk");
+    vt_mesh::write_mesh_auto(&p, &phantom.open_valve_mesh).unwrap();
+    let sim = dir.path().join("sim");
+    let out = valvetrack(&[&"simulate", &p, &"--out", &sim, &"--end-s", &"0.06", &"--ramp-s", &"0.04"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    // "minimum mid-surface gap G mm": the leaflets meet but stay about one thickness (1.2 mm) apart.
+    let gap: f64 = stdout
+        .split("minimum mid-surface gap ")
+        .nth(1)
+        .and_then(|s| s.split_whitespace().next())
+        .and_then(|s| s.parse().ok())
+        .unwrap_or_else(|| panic!("no gap reported: {stdout}"));
+    assert!(gap > 0.95 * 1.2 && gap < 1.5, "gap {gap} mm: {stdout}");
+    let frame = vt_mesh::read_mesh(sim.join("frame_0000.vtk")).unwrap();
+    assert!(frame.cell_array("areal_stretch").is_some() && frame.cell_array("green_lagrange").is_some());
+}

@@ -10,6 +10,7 @@ pub mod metrics;
 pub mod phantom;
 pub mod register;
 mod registration_steps;
+pub mod simulate;
 
 use std::path::Path;
 
