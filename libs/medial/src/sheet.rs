@@ -20,24 +20,20 @@ use crate::MedialError;
 /// never empty (or narrow) by chance.
 const ANGLE_BINS: usize = 72;
 
-/// Samples of one leaflet on a (ψ, h) grid; node (i, j) at ψ_i = (i + ½)·dψ, h_j = h0 + j·dh,
-/// stored column-major (index i·rows + j). ψ is measured from `start_angle`.
-#[derive(Debug, Clone)]
-pub(crate) struct SheetSamples {
-    pub label: u16,
+/// A (ψ, h) grid over one leaflet: node (i, j) at ψ_i = (i + ½)·dψ, h_j = h0 + j·dh,
+/// stored column-major (index i·rows + j). ψ is measured from `start_angle` about the axis.
+/// The samples and the fitted surface live on the same grid.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct AngleHeightGrid {
     pub start_angle: f64,
     pub dpsi: f64,
     pub h0: f64,
     pub dh: f64,
     pub cols: usize,
     pub rows: usize,
-    /// Midpoint radius per node (NaN where the ray misses the leaflet).
-    pub mid_radius: Vec<f64>,
-    /// Chord length per node (0 where the ray misses).
-    pub chord: Vec<f64>,
 }
 
-impl SheetSamples {
+impl AngleHeightGrid {
     pub fn index(&self, i: usize, j: usize) -> usize {
         i * self.rows + j
     }
@@ -45,6 +41,25 @@ impl SheetSamples {
     pub fn height(&self, j: usize) -> f64 {
         self.h0 + j as f64 * self.dh
     }
+
+    pub fn psi_of_col(&self, i: usize) -> f64 {
+        (i as f64 + 0.5) * self.dpsi
+    }
+
+    pub fn len(&self) -> usize {
+        self.cols * self.rows
+    }
+}
+
+/// Samples of one leaflet on its (ψ, h) grid.
+#[derive(Debug, Clone)]
+pub(crate) struct SheetSamples {
+    pub label: u16,
+    pub grid: AngleHeightGrid,
+    /// Midpoint radius per node (NaN where the ray misses the leaflet).
+    pub mid_radius: Vec<f64>,
+    /// Chord length per node (0 where the ray misses).
+    pub chord: Vec<f64>,
 }
 
 /// The trilinearly interpolated indicator of `label` at a world point (0 outside the grid).
@@ -193,5 +208,6 @@ pub(crate) fn sample_sheet(
         })
         .collect();
     let (mid_radius, chord) = columns.into_iter().flatten().unzip();
-    Ok(SheetSamples { label, start_angle, dpsi, h0, dh: cell_mm, cols, rows, mid_radius, chord })
+    let grid = AngleHeightGrid { start_angle, dpsi, h0, dh: cell_mm, cols, rows };
+    Ok(SheetSamples { label, grid, mid_radius, chord })
 }

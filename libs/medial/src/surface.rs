@@ -7,7 +7,7 @@ use nalgebra::Point3;
 
 use crate::axis::ValveAxis;
 use crate::fit::{fit_field, FitProblem};
-use crate::sheet::SheetSamples;
+use crate::sheet::{AngleHeightGrid, SheetSamples};
 use crate::MedialError;
 
 /// Curve bits of boundary vertices: which boundary piece(s) a vertex lies on.
@@ -33,12 +33,7 @@ pub(crate) struct SurfaceSettings {
 pub(crate) struct LeafletSurface {
     pub label: u16,
     pub axis: ValveAxis,
-    pub start_angle: f64,
-    pub dpsi: f64,
-    pub h0: f64,
-    pub dh: f64,
-    pub cols: usize,
-    pub rows: usize,
+    pub grid: AngleHeightGrid,
     pub radius: Vec<f64>,
     pub first_col: usize,
     pub last_col: usize,
@@ -55,9 +50,9 @@ fn median(v: &mut [f64]) -> f64 {
 /// Per column: the valid rows' extent (first, last) of the largest group whose gaps are
 /// at most `max_gap` rows.
 fn column_extents(s: &SheetSamples, valid: &[bool], max_gap: usize) -> Vec<Option<(usize, usize)>> {
-    (0..s.cols)
+    (0..s.grid.cols)
         .map(|i| {
-            let rows: Vec<usize> = (0..s.rows).filter(|&j| valid[s.index(i, j)]).collect();
+            let rows: Vec<usize> = (0..s.grid.rows).filter(|&j| valid[s.grid.index(i, j)]).collect();
             let mut best: Option<(usize, usize, usize)> = None;
             let mut k = 0;
             while k < rows.len() {
@@ -134,20 +129,20 @@ impl LeafletSurface {
         let typical_chord = median(&mut chords);
         let valid: Vec<bool> =
             s.chord.iter().zip(&s.mid_radius).map(|(&c, &r)| r.is_finite() && c >= 0.5 * typical_chord).collect();
-        let max_gap = (settings.max_hole_mm / s.dh).round() as usize;
+        let max_gap = (settings.max_hole_mm / s.grid.dh).round() as usize;
         let extents = column_extents(s, &valid, max_gap);
         let (first, last) = column_run(&extents)
             .ok_or_else(|| MedialError::NotLeafletLike { label, reason: "no column of samples".into() })?;
         // Data: valid nodes inside each column's extent.
-        let mut data = vec![f64::NAN; s.cols * s.rows];
+        let mut data = vec![f64::NAN; s.grid.len()];
         let mut area = 0.0;
         for (i, extent) in extents.iter().enumerate().take(last + 1).skip(first) {
             if let Some((a, b)) = *extent {
                 for j in a..=b {
-                    let n = s.index(i, j);
+                    let n = s.grid.index(i, j);
                     if valid[n] {
                         data[n] = s.mid_radius[n];
-                        area += s.dh * s.dpsi * s.mid_radius[n];
+                        area += s.grid.dh * s.grid.dpsi * s.mid_radius[n];
                     }
                 }
             }
@@ -161,18 +156,15 @@ impl LeafletSurface {
                 ),
             });
         }
-        let radius =
-            fit_field(&FitProblem { cols: s.cols, rows: s.rows, data: &data, smoothing: settings.smoothing }, 0.05);
+        let radius = fit_field(
+            &FitProblem { cols: s.grid.cols, rows: s.grid.rows, data: &data, smoothing: settings.smoothing },
+            0.05,
+        );
         let (lower, upper) = Self::raw_curves(s, &extents, first, last);
         let mut surface = LeafletSurface {
             label,
             axis,
-            start_angle: s.start_angle,
-            dpsi: s.dpsi,
-            h0: s.h0,
-            dh: s.dh,
-            cols: s.cols,
-            rows: s.rows,
+            grid: s.grid,
             radius,
             first_col: first,
             last_col: last,
@@ -195,7 +187,7 @@ impl LeafletSurface {
         let mut prev: Option<usize> = None;
         for (i, extent) in extents.iter().enumerate().take(last + 1).skip(first) {
             if let Some((a, b)) = *extent {
-                let (lo, hi) = (s.height(a), s.height(b));
+                let (lo, hi) = (s.grid.height(a), s.grid.height(b));
                 if let Some(p) = prev {
                     let (plo, phi): (f64, f64) = (lower[p - first], upper[p - first]);
                     for k in p + 1..i {
@@ -260,7 +252,7 @@ impl LeafletSurface {
     }
 
     pub fn psi_of_col(&self, i: usize) -> f64 {
-        (i as f64 + 0.5) * self.dpsi
+        self.grid.psi_of_col(i)
     }
 
     pub fn psi_range(&self) -> (f64, f64) {
@@ -269,20 +261,20 @@ impl LeafletSurface {
 
     /// |∂S/∂h| at (ψ, h): mm of surface per mm of height.
     fn height_speed(&self, psi: f64, h: f64) -> f64 {
-        let e = 0.5 * self.dh;
+        let e = 0.5 * self.grid.dh;
         ((self.point(psi, h + e) - self.point(psi, h - e)).norm() / (2.0 * e)).max(1e-3)
     }
 
     /// Bilinear radius at (ψ, h), clamped to the grid.
     pub fn radius_at(&self, psi: f64, h: f64) -> f64 {
-        let x = (psi / self.dpsi - 0.5).clamp(0.0, (self.cols - 1) as f64);
-        let y = ((h - self.h0) / self.dh).clamp(0.0, (self.rows - 1) as f64);
+        let x = (psi / self.grid.dpsi - 0.5).clamp(0.0, (self.grid.cols - 1) as f64);
+        let y = ((h - self.grid.h0) / self.grid.dh).clamp(0.0, (self.grid.rows - 1) as f64);
         let (i, j) = (
-            (x.floor() as usize).min(self.cols.saturating_sub(2)),
-            (y.floor() as usize).min(self.rows.saturating_sub(2)),
+            (x.floor() as usize).min(self.grid.cols.saturating_sub(2)),
+            (y.floor() as usize).min(self.grid.rows.saturating_sub(2)),
         );
         let (fx, fy) = (x - i as f64, y - j as f64);
-        let r = |a: usize, b: usize| self.radius[a * self.rows + b];
+        let r = |a: usize, b: usize| self.radius[self.grid.index(a, b)];
         r(i, j) * (1.0 - fx) * (1.0 - fy)
             + r(i + 1, j) * fx * (1.0 - fy)
             + r(i, j + 1) * (1.0 - fx) * fy
@@ -290,7 +282,7 @@ impl LeafletSurface {
     }
 
     pub fn point(&self, psi: f64, h: f64) -> Point3<f64> {
-        self.axis.from_cylindrical(self.start_angle + psi, self.radius_at(psi, h), h)
+        self.axis.from_cylindrical(self.grid.start_angle + psi, self.radius_at(psi, h), h)
     }
 
     /// (ψ, h) of a world point, with ψ unwrapped about the middle of the domain.
@@ -300,14 +292,14 @@ impl LeafletSurface {
         let mid = 0.5 * (a + b);
         let tau = std::f64::consts::TAU;
         let psi =
-            (c.angle - self.start_angle - mid + std::f64::consts::PI).rem_euclid(tau) - std::f64::consts::PI + mid;
+            (c.angle - self.grid.start_angle - mid + std::f64::consts::PI).rem_euclid(tau) - std::f64::consts::PI + mid;
         (psi, c.height)
     }
 
     /// Hinge (lower) or free-edge (upper) height at ψ, linear between columns.
     pub fn curve_height(&self, upper: bool, psi: f64) -> f64 {
         let v = if upper { &self.upper } else { &self.lower };
-        let x = (psi / self.dpsi - 0.5 - self.first_col as f64).clamp(0.0, (v.len() - 1) as f64);
+        let x = (psi / self.grid.dpsi - 0.5 - self.first_col as f64).clamp(0.0, (v.len() - 1) as f64);
         let k = (x.floor() as usize).min(v.len().saturating_sub(2));
         let f = x - k as f64;
         if v.len() == 1 {
