@@ -7,7 +7,7 @@ use serde::Serialize;
 use crate::{StrainError, StrainMeasures};
 
 /// Area-weighted mean, and min and max, of one strain measure.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, serde::Deserialize)]
 pub struct Statistic {
     pub mean: f64,
     pub min: f64,
@@ -15,7 +15,7 @@ pub struct Statistic {
 }
 
 /// The three reported measures of one group, with report.json's keys (DESIGN §7).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, serde::Deserialize)]
 pub struct StrainSummary {
     /// Areal strain J − 1.
     pub areal: Statistic,

@@ -1,0 +1,1 @@
+//! The FEM-augmented tracking pipeline (DESIGN §1) as typed steps.
