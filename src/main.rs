@@ -41,6 +41,8 @@ enum Command {
     Register(commands::register::Args),
     Greedy(commands::greedy::Args),
     Simulate(commands::simulate::Args),
+    Run(commands::run::Args),
+    Cohort(commands::cohort::Args),
 }
 
 fn main() -> ExitCode {
@@ -55,7 +57,9 @@ fn main() -> ExitCode {
         Command::Medial(a) => commands::medial::run(a, &bars),
         Command::Register(a) => commands::register::run(a, &bars),
         Command::Greedy(a) => commands::greedy::run(a, &bars),
-        Command::Simulate(a) => commands::simulate::run(a),
+        Command::Simulate(a) => commands::simulate::run(a, &bars),
+        Command::Run(a) => commands::run::run(a, &bars),
+        Command::Cohort(a) => commands::cohort::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -10,7 +10,7 @@ use super::registration_steps::{self as steps, DeformableOutputs, Reslice};
 /// Run a Greedy command line with valvetrack's registration engine.
 ///
 /// Accepts the options of the paper and GREEDY_NOTES §2.2 as Greedy spells them:
-///   affine:      -d 3 -a -dof 12 -ia-image-centers -n 100x50x10 -m NCC 2x2x2 -i F M -o A.mat
+///   affine:      -d 3 -a -dof 12 -ia-image-centers -n 100x50x10 -m NCC 2x2x2|SSD|MI|NMI -i F M -o A.mat
 ///   deformable:  -d 3 -n 100x50x10 -m NCC 2x2x2 [-sv|-svlb] [-s 1.732vox 0.707vox] [-e 1]
 ///                [-exp 6] -i F M -it A.mat -o W.nii.gz [-oinv Winv.nii.gz] [-gm mask] [-mm mask]
 ///   reslicing:   -d 3 -rf REF [-ri LINEAR|NN|LABEL 0.2vox] -rm IN OUT … [-rs MESH OUT]
@@ -35,6 +35,8 @@ fn metric(m: Option<MetricArg>) -> Metric {
     match m {
         None | Some(MetricArg::Ssd) => Metric::Ssd,
         Some(MetricArg::Ncc(radius)) => Metric::Ncc { radius },
+        Some(MetricArg::Mi) => Metric::Mi,
+        Some(MetricArg::Nmi) => Metric::Nmi,
     }
 }
 

@@ -37,6 +37,10 @@ pub enum SigmaArg {
 pub enum MetricArg {
     Ssd,
     Ncc([usize; 3]),
+    /// `-m MI`: mutual information.
+    Mi,
+    /// `-m NMI`: normalised mutual information.
+    Nmi,
 }
 
 /// Deformable update scheme: Greedy's default, `-sv`, `-svlb`.
@@ -199,10 +203,13 @@ pub fn parse(words: &[String]) -> Result<GreedyArgs> {
             }
             "-n" => a.iterations = Some(parse_iterations(w.value(option, "iterations like 100x50x10")?)?),
             "-m" => {
-                a.metric = Some(match w.value(option, "SSD or NCC")? {
-                    "SSD" => MetricArg::Ssd,
-                    "NCC" => MetricArg::Ncc(parse_radius(w.value(option, "an NCC radius like 2x2x2")?)?),
-                    other => bail!("greedy option -m: metric '{other}' is not supported (SSD, NCC)"),
+                // Greedy accepts the names in upper or lower case.
+                a.metric = Some(match w.value(option, "SSD, NCC, MI or NMI")? {
+                    "SSD" | "ssd" => MetricArg::Ssd,
+                    "NCC" | "ncc" => MetricArg::Ncc(parse_radius(w.value(option, "an NCC radius like 2x2x2")?)?),
+                    "MI" | "mi" => MetricArg::Mi,
+                    "NMI" | "nmi" => MetricArg::Nmi,
+                    other => bail!("greedy option -m: metric '{other}' is not supported (SSD, NCC, MI, NMI)"),
                 })
             }
             "-s" => {
@@ -288,6 +295,15 @@ mod tests {
     }
 
     #[test]
+    fn mutual_information_metrics() {
+        for (line, want) in [("-m MI", MetricArg::Mi), ("-m NMI", MetricArg::Nmi), ("-m nmi -a", MetricArg::Nmi)] {
+            assert_eq!(parse(&words(line)).unwrap().metric, Some(want), "{line}");
+        }
+        let a = parse(&words("-d 3 -a -m MI -ia-image-centers -n 100x50x10 -i f m -o a.mat")).unwrap();
+        assert_eq!((a.metric, a.affine, a.iterations), (Some(MetricArg::Mi), true, Some(vec![100, 50, 10])));
+    }
+
+    #[test]
     fn reslice_lists_keep_their_interpolation_and_order() {
         let a = parse(&words(
             "-d 3 -rf f.nii.gz -rm m.nii.gz o.nii.gz -ri LABEL 0.2vox -rm s.nii.gz so.nii.gz -rs a.vtk b.vtk -rc c.nii.gz -r w.nii.gz a.mat,-1",
@@ -316,7 +332,8 @@ mod tests {
             ("-i f", "moving image"),
             ("-r w.nii.gz,64", "exponent"),
             ("-foo", "-foo"),
-            ("-m MI", "MI"),
+            ("-m WNCC 2x2x2", "WNCC"),
+            ("-m", "SSD, NCC, MI or NMI"),
         ] {
             let e = parse(&words(line)).unwrap_err().to_string();
             assert!(e.contains(needle), "{line}: {e}");

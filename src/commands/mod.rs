@@ -1,6 +1,7 @@
 //! One module per subcommand.
 
 pub mod check;
+pub mod cohort;
 pub mod convert;
 pub mod greedy;
 mod greedy_args;
@@ -10,6 +11,7 @@ pub mod metrics;
 pub mod phantom;
 pub mod register;
 mod registration_steps;
+pub mod run;
 pub mod simulate;
 
 use std::path::Path;

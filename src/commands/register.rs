@@ -29,7 +29,8 @@ pub struct Args {
     /// Output directory (created if needed).
     #[arg(long)]
     out: PathBuf,
-    /// Similarity metric: ncc (grayscale) or ssd (binary images).
+    /// Similarity metric: ncc (grayscale), ssd (binary images), mi or nmi (mutual information,
+    /// normalised mutual information: for pairs whose intensities differ, e.g. two modalities).
     #[arg(long, value_enum, default_value = "ncc")]
     metric: MetricArg,
     /// NCC window radius r: a (2r+1)³ box.
@@ -60,6 +61,8 @@ pub struct Args {
 enum MetricArg {
     Ncc,
     Ssd,
+    Mi,
+    Nmi,
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -79,6 +82,8 @@ pub fn run(args: Args, observer: &dyn Observer) -> Result<()> {
     let metric = match args.metric {
         MetricArg::Ncc => Metric::Ncc { radius: [args.ncc_radius; 3] },
         MetricArg::Ssd => Metric::Ssd,
+        MetricArg::Mi => Metric::Mi,
+        MetricArg::Nmi => Metric::Nmi,
     };
     let dof = match args.dof {
         12 => Dof::Affine12,

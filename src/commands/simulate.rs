@@ -52,7 +52,7 @@ enum GroupArg {
     Pediatric,
 }
 
-pub fn run(args: Args) -> Result<()> {
+pub fn run(args: Args, bars: &crate::progress::ProgressBars) -> Result<()> {
     if !(args.ramp_s > 0.0 && args.end_s >= args.ramp_s) {
         bail!("--ramp-s must be > 0 and at most --end-s (got {} and {})", args.ramp_s, args.end_s);
     }
@@ -98,7 +98,7 @@ pub fn run(args: Args) -> Result<()> {
         integrator: Integrator::GeneralizedAlpha { rho_inf: 0.0 },
         ..Default::default()
     };
-    let run = solve_dynamic(&model, &loads, &constraints, None, &dynamic);
+    let run = solve_dynamic(&model, &loads, &constraints, None, &dynamic, bars);
     std::fs::create_dir_all(&args.out).with_context(|| format!("creating {}", args.out.display()))?;
     let written = vt_fe::write_frames(&args.out, &mesh, &model, &run.frames)?;
     let iterations: usize = run.frames.iter().map(|f| f.iterations).sum();

@@ -37,7 +37,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         ..Default::default()
     };
     let start = Instant::now();
-    let run = solve_dynamic(&model, &loads, &constraints, None, &dynamic);
+    let run = solve_dynamic(&model, &loads, &constraints, None, &dynamic, &vt_observe::Silent);
     let seconds = start.elapsed().as_secs_f64();
     let iterations: usize = run.frames.iter().map(|f| f.iterations).sum();
     println!(

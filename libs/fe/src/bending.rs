@@ -28,7 +28,7 @@
 
 use nalgebra::{Matrix2, Matrix3, SMatrix, SVector, Vector3};
 
-use crate::hyperdual::{dot, HyperDual};
+use crate::hyperdual::HyperDual;
 
 /// How edge i of a face is closed.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -90,6 +90,11 @@ fn skew(u: &Vector3<f64>) -> Matrix3<f64> {
 
 /// II of one edge and its derivatives with respect to (A, B, C, P) = (q_i, q_{i+1}, q_{i+2},
 /// opposite vertex). For a mirrored ghost neighbour P is unused.
+///
+/// II = φ(y) with y = (v, N_f, N_g) (9 numbers) and φ = U (2A + 2W √(A/B))^{-1/2} in the four
+/// quadratic forms U = v·N_g, W = N_f·N_g, A = N_g·N_g, B = N_f·N_f. The derivatives of the
+/// scalar function of (U, W, A, B) come from 4-variable forward differentiation; those of the
+/// quadratic forms are constant, so ∇²φ = Σ Φ_kl ∇q_k ∇q_lᵀ + Σ Φ_k ∇²q_k exactly.
 fn edge_form<const H: bool>(
     a: &Vector3<f64>,
     b: &Vector3<f64>,
@@ -110,15 +115,22 @@ fn edge_form<const H: bool>(
         Neighbour::Vertex(_) => f1.cross(&f2),
         Neighbour::Reflected(r) => r * nf,
     };
-    let var = |k: usize, x: &Vector3<f64>| -> [HyperDual<9, H>; 3] {
-        std::array::from_fn(|j| HyperDual::variable(3 * k + j, x[j]))
-    };
-    let (hv, hf, hg) = (var(0, &v), var(1, &nf), var(2, &ng));
-    let s = dot(&hg, &hg).sqrt();
-    let t = dot(&hf, &hf).sqrt();
-    let phi = dot(&hv, &hg) / ((s * (s + dot(&hf, &hg) / t)) * 2.0).sqrt();
+    let forms = [v.dot(&ng), nf.dot(&ng), ng.dot(&ng), nf.dot(&nf)];
+    let [u, w, big_a, big_b]: [HyperDual<4, H>; 4] = std::array::from_fn(|k| HyperDual::variable(k, forms[k]));
+    let phi = u / ((big_a + w * (big_a / big_b).sqrt()) * 2.0).sqrt();
 
-    // Jacobian of y = (v, N_f, N_g) with respect to x = (A, B, C, P), 3×3 blocks.
+    // Gradients of the quadratic forms over y = (v, N_f, N_g), as the columns of gq.
+    let mut gq = SMatrix::<f64, 9, 4>::zeros();
+    gq.fixed_view_mut::<3, 1>(0, 0).copy_from(&ng);
+    gq.fixed_view_mut::<3, 1>(6, 0).copy_from(&v);
+    gq.fixed_view_mut::<3, 1>(3, 1).copy_from(&ng);
+    gq.fixed_view_mut::<3, 1>(6, 1).copy_from(&nf);
+    gq.fixed_view_mut::<3, 1>(6, 2).copy_from(&(ng * 2.0));
+    gq.fixed_view_mut::<3, 1>(3, 3).copy_from(&(nf * 2.0));
+    let phi_q = nalgebra::Vector4::from_fn(|k, _| phi.g[k]);
+    let grad_y = gq * phi_q;
+
+    // Jacobian of y with respect to x = (A, B, C, P), 3×3 blocks.
     let mut jac = SMatrix::<f64, 9, 12>::zeros();
     let id = Matrix3::identity();
     let mut put = |row: usize, col: usize, m: Matrix3<f64>| jac.fixed_view_mut::<3, 3>(3 * row, 3 * col).copy_from(&m);
@@ -140,11 +152,20 @@ fn edge_form<const H: bool>(
             put(2, 2, r * skew(&e1));
         }
     }
-    let grad_y = SVector::<f64, 9>::from_fn(|i, _| phi.g[i]);
-    let hess_y = SMatrix::<f64, 9, 9>::from_fn(|i, j| phi.h[i][j]);
     let gradient = jac.transpose() * grad_y;
     if !H {
         return (phi.v, gradient, SMatrix::zeros());
+    }
+    let phi_qq = nalgebra::Matrix4::from_fn(|k, l| phi.h[k][l]);
+    let mut hess_y = gq * phi_qq * gq.transpose();
+    // Constant second derivatives of the quadratic forms.
+    for k in 0..3 {
+        hess_y[(k, 6 + k)] += phi.g[0];
+        hess_y[(6 + k, k)] += phi.g[0];
+        hess_y[(3 + k, 6 + k)] += phi.g[1];
+        hess_y[(6 + k, 3 + k)] += phi.g[1];
+        hess_y[(6 + k, 6 + k)] += 2.0 * phi.g[2];
+        hess_y[(3 + k, 3 + k)] += 2.0 * phi.g[3];
     }
     let mut hessian = jac.transpose() * hess_y * jac;
     // Second derivatives of the bilinear normals: g·(u × w) has ∂²/∂u∂w = −[g]×.
@@ -175,6 +196,15 @@ fn edge_form<const H: bool>(
         }
     }
     (phi.v, gradient, hessian)
+}
+
+/// II of one edge with its derivatives over the edge's four stencil slots.
+struct EdgeTerms {
+    value: f64,
+    gradient: SVector<f64, 12>,
+    hessian: SMatrix<f64, 12, 12>,
+    /// Stencil slot of local vertex k = A, B, C, P.
+    slots: [usize; 4],
 }
 
 impl BendingReference {
@@ -214,62 +244,57 @@ impl BendingReference {
             }
         }
         let mut r = BendingReference { edges, reference_ii: [0.0; 3], q };
-        r.reference_ii = r.forms(x, false).map(|(v, _, _)| v);
+        r.reference_ii = std::array::from_fn(|i| r.edge(i, x, false).map_or(0.0, |e| e.value));
         Some(r)
     }
 
-    /// II of each edge with its gradient and Hessian over the 18 stencil coordinates.
-    /// (The Hessians are zero unless `with_hessian`.)
-    fn forms(&self, x: &[Vector3<f64>; 6], with_hessian: bool) -> [(f64, SVector<f64, 18>, SMatrix<f64, 18, 18>); 3] {
-        std::array::from_fn(|i| {
-            let (a, b, c) = (&x[i], &x[(i + 1) % 3], &x[(i + 2) % 3]);
-            let general = |nb: Neighbour| {
-                if with_hessian {
-                    edge_form::<true>(a, b, c, nb)
-                } else {
-                    edge_form::<false>(a, b, c, nb)
-                }
-            };
-            let (value, g12, h12) = match &self.edges[i] {
-                EdgeKind::Interior => general(Neighbour::Vertex(&x[3 + i])),
-                EdgeKind::Clamped { ghost } => clamped_form(a, b, c, ghost),
-                EdgeKind::Mirror { plane_normal } => {
-                    let m = plane_normal.normalize();
-                    general(Neighbour::Reflected(Matrix3::identity() - m * m.transpose() * 2.0))
-                }
-                EdgeKind::Free => return (0.0, SVector::zeros(), SMatrix::zeros()),
-            };
-            // Stencil slot of local vertex k of edge i: A, B, C, P.
-            let slot = |k: usize| if k < 3 { (i + k) % 3 } else { 3 + i };
-            let mut g = SVector::<f64, 18>::zeros();
-            let mut h = SMatrix::<f64, 18, 18>::zeros();
-            for k in 0..4 {
-                g.fixed_rows_mut::<3>(3 * slot(k)).copy_from(&g12.fixed_rows::<3>(3 * k));
-                for l in (0..4).filter(|_| with_hessian) {
-                    h.fixed_view_mut::<3, 3>(3 * slot(k), 3 * slot(l)).copy_from(&h12.fixed_view::<3, 3>(3 * k, 3 * l));
-                }
+    /// II of edge i with its derivatives (`None` for a free edge, whose II is condensed out).
+    /// The Hessian is zero unless `with_hessian`.
+    fn edge(&self, i: usize, x: &[Vector3<f64>; 6], with_hessian: bool) -> Option<EdgeTerms> {
+        let (a, b, c) = (&x[i], &x[(i + 1) % 3], &x[(i + 2) % 3]);
+        let general = |nb: Neighbour| {
+            if with_hessian {
+                edge_form::<true>(a, b, c, nb)
+            } else {
+                edge_form::<false>(a, b, c, nb)
             }
-            (value, g, h)
-        })
+        };
+        let (value, gradient, hessian) = match &self.edges[i] {
+            EdgeKind::Interior => general(Neighbour::Vertex(&x[3 + i])),
+            EdgeKind::Clamped { ghost } => clamped_form(a, b, c, ghost),
+            EdgeKind::Mirror { plane_normal } => {
+                let m = plane_normal.normalize();
+                general(Neighbour::Reflected(Matrix3::identity() - m * m.transpose() * 2.0))
+            }
+            EdgeKind::Free => return None,
+        };
+        Some(EdgeTerms { value, gradient, hessian, slots: [i, (i + 1) % 3, (i + 2) % 3, 3 + i] })
     }
 
-    /// Energy, gradient and Hessian at the current stencil positions.
+    /// Energy, gradient and Hessian at the current stencil positions:
+    /// ∇W = Σ_i (QΔII)_i ∇II_i, ∇²W = Σ_i (QΔII)_i ∇²II_i + G Q Gᵀ with G = [∇II_0 ∇II_1 ∇II_2].
     pub fn evaluate(&self, x: &[Vector3<f64>; 6], with_hessian: bool) -> BendingEval {
-        let forms = self.forms(x, with_hessian);
-        let d = Vector3::from_fn(|i, _| forms[i].0 - self.reference_ii[i]);
+        let edges: [Option<EdgeTerms>; 3] = std::array::from_fn(|i| self.edge(i, x, with_hessian));
+        let d = Vector3::from_fn(|i, _| edges[i].as_ref().map_or(0.0, |e| e.value) - self.reference_ii[i]);
         let qd = self.q * d;
-        let mut gradient = SVector::<f64, 18>::zeros();
-        for (i, form) in forms.iter().enumerate() {
-            gradient += form.1 * qd[i];
+        // G: the gradients of II scattered to the 18 stencil coordinates.
+        let mut g = SMatrix::<f64, 18, 3>::zeros();
+        for (i, e) in edges.iter().enumerate() {
+            if let Some(e) = e {
+                for (k, &slot) in e.slots.iter().enumerate() {
+                    g.fixed_view_mut::<3, 1>(3 * slot, i).copy_from(&e.gradient.fixed_rows::<3>(3 * k));
+                }
+            }
         }
+        let gradient = g * qd;
         let hessian = with_hessian.then(|| {
-            let mut h = SMatrix::<f64, 18, 18>::zeros();
-            for (i, fi) in forms.iter().enumerate() {
-                h += fi.2 * qd[i];
-                for (j, fj) in forms.iter().enumerate() {
-                    let qij = self.q[(i, j)];
-                    if qij != 0.0 {
-                        h += fi.1 * fj.1.transpose() * qij;
+            let mut h = g * self.q * g.transpose();
+            for (i, e) in edges.iter().enumerate() {
+                let Some(e) = e else { continue };
+                for (k, &sk) in e.slots.iter().enumerate() {
+                    for (l, &sl) in e.slots.iter().enumerate() {
+                        let mut view = h.fixed_view_mut::<3, 3>(3 * sk, 3 * sl);
+                        view += e.hessian.fixed_view::<3, 3>(3 * k, 3 * l) * qd[i];
                     }
                 }
             }

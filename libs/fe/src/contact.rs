@@ -17,11 +17,10 @@
 //! lies on different leaflets closer than d̂ in the reference (shared commissure regions).
 //! Vertex–triangle pairs only: edge–edge crossings of coarse meshes are not penalised.
 
-use std::collections::HashMap;
-
 use nalgebra::{SMatrix, SVector, Vector3};
 use rayon::prelude::*;
 
+use crate::contact_search::{close_pairs, ContactGeometry};
 use crate::hyperdual::{dot, HyperDual};
 use crate::FeError;
 
@@ -221,135 +220,14 @@ fn distance_derivatives<const H: bool>(
     (g, h)
 }
 
-/// Static geometry the contact search needs: triangles, leaflet ids and vertex weights.
-#[derive(Debug, Clone)]
-pub(crate) struct ContactGeometry {
-    pub triangles: Vec<[usize; 3]>,
-    pub leaflet: Vec<u16>,
-    /// Reference lumped area (⅓ of the adjacent triangle areas) of every vertex.
-    pub vertex_area: Vec<f64>,
-    /// Leaflet of each vertex, `None` when its triangles belong to several leaflets (or none).
-    pub vertex_leaflet: Vec<Option<u16>>,
-}
-
-/// Uniform hash grid of triangles' boxes inflated by a radius.
-struct TriangleHash {
-    cell: f64,
-    cells: HashMap<[i64; 3], Vec<u32>>,
-}
-
-impl TriangleHash {
-    fn key(&self, p: &Vector3<f64>) -> [i64; 3] {
-        [0, 1, 2].map(|c| (p[c] / self.cell).floor() as i64)
-    }
-
-    /// Cell size: the radius, the mean triangle box size or 1/64 of the largest box, whichever is largest.
-    fn new(x: &[Vector3<f64>], triangles: &[[usize; 3]], radius: f64) -> Self {
-        let boxes: Vec<(Vector3<f64>, Vector3<f64>)> = triangles
-            .iter()
-            .map(|t| {
-                let lo = x[t[0]].inf(&x[t[1]]).inf(&x[t[2]]);
-                let hi = x[t[0]].sup(&x[t[1]]).sup(&x[t[2]]);
-                (lo.add_scalar(-radius), hi.add_scalar(radius))
-            })
-            .collect();
-        let extents = boxes.iter().map(|(lo, hi)| (hi - lo).amax());
-        let mean = extents.clone().sum::<f64>() / boxes.len().max(1) as f64;
-        // The largest box spans at most 64 cells per axis, so a distorted iterate stays cheap.
-        let largest = extents.fold(0.0f64, f64::max);
-        let mut hash = TriangleHash { cell: mean.max(radius).max(largest / 64.0).max(1e-12), cells: HashMap::new() };
-        for (t, (lo, hi)) in boxes.iter().enumerate() {
-            let (a, b) = (hash.key(lo), hash.key(hi));
-            for i in a[0]..=b[0] {
-                for j in a[1]..=b[1] {
-                    for k in a[2]..=b[2] {
-                        hash.cells.entry([i, j, k]).or_default().push(t as u32);
-                    }
-                }
-            }
-        }
-        hash
-    }
-}
-
-impl ContactGeometry {
-    /// Whether vertex v and triangle t may be in contact at all (the exclusion rules).
-    fn admissible(&self, settings: &ContactSettings, reference: &[Vector3<f64>], v: usize, t: usize) -> bool {
-        let tri = self.triangles[t];
-        if tri.contains(&v) {
-            return false;
-        }
-        let other_leaflet = self.vertex_leaflet[v].is_some_and(|l| l != self.leaflet[t]);
-        let rt = tri.map(|i| reference[i]);
-        let (_, d_ref) = closest_region(&reference[v], &rt);
-        let limit = if other_leaflet { settings.activation() } else { settings.self_exclusion };
-        d_ref >= limit
-    }
-
-    pub fn new(reference: &[Vector3<f64>], triangles: Vec<[usize; 3]>, leaflet: Vec<u16>) -> Self {
-        let n = reference.len();
-        let mut vertex_area = vec![0.0; n];
-        let mut vertex_leaflet: Vec<Option<Option<u16>>> = vec![None; n];
-        for (t, tri) in triangles.iter().enumerate() {
-            let [a, b, c] = tri.map(|i| reference[i]);
-            let area = 0.5 * (b - a).cross(&(c - a)).norm();
-            for &v in tri {
-                vertex_area[v] += area / 3.0;
-                vertex_leaflet[v] = match vertex_leaflet[v] {
-                    None => Some(Some(leaflet[t])),
-                    Some(Some(l)) if l == leaflet[t] => Some(Some(l)),
-                    Some(_) => Some(None),
-                };
-            }
-        }
-        let vertex_leaflet = vertex_leaflet.into_iter().map(Option::flatten).collect();
-        ContactGeometry { triangles, leaflet, vertex_area, vertex_leaflet }
-    }
-}
-
-/// All admissible vertex–triangle pairs with current distance below `radius`, in (vertex,
-/// triangle) order, with their distance. Parallel over vertices, deterministic.
-pub(crate) fn close_pairs(
-    geometry: &ContactGeometry,
-    settings: &ContactSettings,
-    reference: &[Vector3<f64>],
-    x: &[Vector3<f64>],
-    radius: f64,
-) -> Vec<(usize, usize, f64)> {
-    if !x.iter().all(|p| p.iter().all(|c| c.is_finite())) {
-        // Non-finite iterates are rejected by the element terms; no pair can be located.
-        return Vec::new();
-    }
-    let hash = TriangleHash::new(x, &geometry.triangles, radius);
-    let per_vertex: Vec<Vec<(usize, usize, f64)>> = (0..x.len())
-        .into_par_iter()
-        .map(|v| {
-            let Some(candidates) = hash.cells.get(&hash.key(&x[v])) else { return Vec::new() };
-            let mut found: Vec<(usize, usize, f64)> = candidates
-                .iter()
-                .filter_map(|&t| {
-                    let t = t as usize;
-                    let tri = geometry.triangles[t].map(|i| x[i]);
-                    let (_, d) = closest_region(&x[v], &tri);
-                    (d < radius && geometry.admissible(settings, reference, v, t)).then_some((v, t, d))
-                })
-                .collect();
-            found.sort_by_key(|p| p.1);
-            found
-        })
-        .collect();
-    per_vertex.into_iter().flatten().collect()
-}
-
 /// Penalty terms of all pairs closer than d̂ at the positions x, in (vertex, triangle) order.
 pub(crate) fn contact_terms(
     geometry: &ContactGeometry,
     settings: &ContactSettings,
-    reference: &[Vector3<f64>],
     x: &[Vector3<f64>],
     with_hessian: bool,
 ) -> Result<Vec<PairTerms>, FeError> {
-    let pairs = close_pairs(geometry, settings, reference, x, settings.activation());
+    let pairs = close_pairs(geometry, x, settings.activation());
     let terms: Vec<Option<PairTerms>> = pairs
         .par_iter()
         .map(|&(v, t, _)| {
@@ -361,29 +239,4 @@ pub(crate) fn contact_terms(
         })
         .collect::<Result<_, FeError>>()?;
     Ok(terms.into_iter().flatten().collect())
-}
-
-/// Largest step factor α ∈ (0, 1] such that moving x by α·step shrinks no admissible
-/// vertex–triangle distance by more than `step_fraction` of itself. Every point of a triangle
-/// moves at most max|step| (convex combination), so a distance changes by at most 2α max|step|;
-/// pairs farther than that bound cannot close. The search reach 2α max|step| is capped at 2 d̂
-/// (α capped accordingly: no vertex moves more than d̂ per Newton step), so the search stays
-/// local and one huge Newton step cannot carry a surface through another.
-pub(crate) fn step_limit(
-    geometry: &ContactGeometry,
-    settings: &ContactSettings,
-    reference: &[Vector3<f64>],
-    x: &[Vector3<f64>],
-    step: &[Vector3<f64>],
-) -> f64 {
-    let largest = step.iter().fold(0.0f64, |m, s| m.max(s.norm()));
-    if largest == 0.0 {
-        return 1.0;
-    }
-    let reach_cap = settings.activation();
-    let alpha_cap = (reach_cap / largest).min(1.0);
-    let reach = 2.0 * alpha_cap * largest;
-    let pairs = close_pairs(geometry, settings, reference, x, reach);
-    let closest = pairs.iter().map(|p| p.2).fold(f64::INFINITY, f64::min);
-    alpha_cap.min(settings.step_fraction * closest / (2.0 * largest))
 }

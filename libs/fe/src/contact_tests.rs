@@ -151,7 +151,8 @@ fn pressed_membranes_stop_one_thickness_apart_and_carry_the_load() {
             })
             .collect();
         let loads = Loads { pressure: p, ..Default::default() };
-        solve_static(model, &loads, &constraints, Some(&guess), &StaticSettings::default()).unwrap()
+        solve_static(model, &loads, &constraints, Some(&guess), &StaticSettings::default(), &vt_observe::Silent)
+            .unwrap()
     };
     let free = solve(&ShellModel::new(&mesh, contact_settings(None)).unwrap());
     let free_gap = free.positions[0].z - free.positions[n1].z;
@@ -214,7 +215,7 @@ fn strip_pressed_against_a_crossing_strip_does_not_pass_through() {
     let mut loads = Loads { pressure: 0.0, nodal_forces: vec![Vector3::zeros(); mesh.vertices.len()] };
     let solve = |model: &ShellModel, loads: &Loads| {
         let constraints = Constraints::attached_ramped(model, vec![Vector3::zeros(); mesh.vertices.len()]).unwrap();
-        solve_static(model, loads, &constraints, None, &StaticSettings::default())
+        solve_static(model, loads, &constraints, None, &StaticSettings::default(), &vt_observe::Silent)
     };
     // Pressure on A only: dead loads of p × vertex area pointing −z.
     let p = 150.0 * MMHG_IN_MPA;
@@ -264,7 +265,7 @@ fn dynamic_disc_pair() -> (ShellModel, usize, Vec<crate::Frame>) {
         integrator: crate::Integrator::GeneralizedAlpha { rho_inf: 0.0 },
         ..Default::default()
     };
-    let run = crate::solve_dynamic(&model, &loads, &constraints, None, &settings);
+    let run = crate::solve_dynamic(&model, &loads, &constraints, None, &settings, &vt_observe::Silent);
     assert!(run.error.is_none(), "{:?}", run.error);
     (model, one.vertices.len(), run.frames)
 }
@@ -306,52 +307,111 @@ fn contact_runs_do_not_depend_on_the_thread_count() {
     }
 }
 
+/// Closure of the adult TAV phantom (valve frame, axis = z through the origin) from its open
+/// mid-surface: the attached vertices move linearly in time to their closed-phantom positions
+/// (the phantom's annulus motion), 75 mmHg ramped over 50 ms, generalised-α (ρ∞ = 0) to 0.1 s.
+/// Returns the model, the frames and the run's error.
+pub(crate) fn phantom_closure(
+    phantom: &vt_phantom::Phantom,
+    contact: Option<ContactSettings>,
+) -> (ShellModel, Vec<crate::Frame>, Option<crate::FeError>) {
+    let mesh = &phantom.open_valve_mesh;
+    let h = phantom.thickness_mm;
+    let model = ShellModel::new(mesh, ShellSettings { thickness: h, contact, ..Default::default() }).unwrap();
+    let annulus: Vec<Vector3<f64>> = mesh
+        .vertices
+        .iter()
+        .zip(&phantom.closed_valve_mesh.vertices)
+        .zip(&mesh.boundary)
+        .map(|((open, closed), b)| if *b == BoundaryTag::Attached { closed - open } else { Vector3::zeros() })
+        .collect();
+    let ramp = 0.05;
+    let constraints = Constraints::attached_ramped(&model, annulus).unwrap();
+    let constraints = Constraints {
+        displacement: Box::new(move |t, v| (constraints.displacement)((t / ramp).min(1.0), v)),
+        ..constraints
+    };
+    let p = 75.0 * MMHG_IN_MPA;
+    let loads = crate::DynamicLoads { pressure: Box::new(move |t: f64| p * (t / ramp).min(1.0)) };
+    let settings = crate::DynamicSettings {
+        end_time: 0.1,
+        initial_step: 1e-3,
+        max_step: 5e-3,
+        integrator: crate::Integrator::GeneralizedAlpha { rho_inf: 0.0 },
+        ..Default::default()
+    };
+    let run = crate::solve_dynamic(&model, &loads, &constraints, None, &settings, &vt_observe::Silent);
+    (model, run.frames, run.error)
+}
+
 #[test]
-fn coarse_phantom_valve_closes_with_coapting_leaflets() {
-    // Adult TAV phantom, 8 radial intervals (528 triangles), hinged annulus held in place,
-    // 75 mmHg ramped over 50 ms, generalised-α (ρ∞ = 0) to 0.1 s. Without contact the leaflets
-    // pass through each other; with it they coapt one thickness apart.
-    use vt_phantom::{Age, Phantom, PhantomSpec, ValveType};
-    let spec = PhantomSpec { radial_intervals: 8, ..PhantomSpec::new(ValveType::Tav, Age::Adult) };
+fn phantom_valve_closes_with_its_annulus_motion_and_coapting_leaflets() {
+    // Adult TAV phantom, 8 radial intervals (528 triangles). Without contact the leaflets pass
+    // through each other; with it they coapt one thickness apart, no triangle folds over, and
+    // the free edges reach the valve centre.
+    // The systolic root is dilated (3 % at the annulus, 7 % at the STJ), so the annulus
+    // contracts on closure.
+    use vt_phantom::{Age, MotionSpec, Phantom, PhantomSpec, RadialDilation, ValveType};
+    let motion = MotionSpec { open_dilation: Some(RadialDilation { annulus: 0.03, stj: 0.07 }), ..Default::default() };
+    let spec = PhantomSpec { radial_intervals: 8, motion, ..PhantomSpec::new(ValveType::Tav, Age::Adult) };
     let phantom = Phantom::build(&spec).unwrap();
     let mesh = &phantom.open_valve_mesh;
     let h = phantom.thickness_mm;
     let contact = ContactSettings::for_thickness(h);
-    let p = 75.0 * MMHG_IN_MPA;
-    let close = |contact: Option<ContactSettings>| {
-        let model = ShellModel::new(mesh, ShellSettings { thickness: h, contact, ..Default::default() }).unwrap();
-        let constraints = Constraints::attached_ramped(&model, vec![Vector3::zeros(); mesh.vertices.len()]).unwrap();
-        let loads = crate::DynamicLoads { pressure: Box::new(move |t: f64| p * (t / 0.05).min(1.0)) };
-        let settings = crate::DynamicSettings {
-            end_time: 0.1,
-            initial_step: 1e-3,
-            max_step: 5e-3,
-            integrator: crate::Integrator::GeneralizedAlpha { rho_inf: 0.0 },
-            ..Default::default()
-        };
-        let run = crate::solve_dynamic(&model, &loads, &constraints, None, &settings);
-        assert!(run.error.is_none(), "{:?}", run.error);
-        run.frames
-    };
     let probe =
         ShellModel::new(mesh, ShellSettings { thickness: h, contact: Some(contact), ..Default::default() }).unwrap();
     let min_gap = |frames: &[crate::Frame]| {
         frames.iter().filter_map(|f| probe.min_contact_distance(&f.positions, 2.0 * h)).fold(f64::INFINITY, f64::min)
     };
-    let free = close(None);
-    let closed = close(Some(contact));
+    let (_, free, error) = phantom_closure(&phantom, None);
+    assert!(error.is_none(), "{error:?}");
+    let (model, closed, error) = phantom_closure(&phantom, Some(contact));
+    assert!(error.is_none(), "{error:?}");
     let last = &closed.last().unwrap().positions;
-    let coapting = probe.coapting_pairs(last);
+    let axis = (Vector3::zeros(), Vector3::z());
+    let metrics = crate::closure_metrics(&model, mesh, last, axis.0, axis.1).unwrap();
+    let reference: Vec<Vector3<f64>> = mesh.vertices.iter().map(|p| p.coords).collect();
+    let open = crate::closure_metrics(&model, mesh, &reference, axis.0, axis.1).unwrap();
+    let truth: Vec<Vector3<f64>> = phantom.closed_valve_mesh.vertices.iter().map(|p| p.coords).collect();
+    let target = crate::closure_metrics::free_edge_to_axis(mesh, &truth, axis.0, axis.1);
+    // Distance to the phantom's closed mid-surface (same vertex order; informative only).
+    let distances: Vec<f64> = last.iter().zip(&truth).map(|(a, b)| (a - b).norm()).collect();
+    let mean_distance = distances.iter().sum::<f64>() / distances.len() as f64;
+    let max_distance = distances.iter().copied().fold(0.0, f64::max);
+    let radius = mesh.vertices.iter().map(|p| p.xy().coords.norm()).fold(0.0, f64::max);
+    let annulus_motion = (0..mesh.vertices.len())
+        .filter(|&v| mesh.boundary[v] == BoundaryTag::Attached)
+        .map(|v| (truth[v] - reference[v]).norm())
+        .fold(0.0, f64::max);
     let iterations: usize = closed.iter().map(|f| f.iterations).sum();
     println!(
-        "phantom ({} triangles): without contact min gap {:.4} mm; with contact {} steps, {iterations} iterations, \
-         min gap over all frames {:.4} mm, {coapting} leaflet–leaflet pairs in contact at the end",
+        "phantom ({} triangles, radius {radius:.2} mm, annulus motion up to {annulus_motion:.3} mm): without contact min gap {:.4} mm; with contact {} steps, \
+         {iterations} iterations, min gap over all frames {:.4} mm, {} leaflet–leaflet pairs, coaptation area \
+         {:.1} mm² ({:.1} % of {:.1} mm²), {} folded triangles; free edge to axis (mm) open {:?}, closed {:?}, \
+         phantom closed {:?}; effective strain mean {:.3} max {:.3}; distance to the \
+         phantom's closed mid-surface mean {mean_distance:.3} mm, max {max_distance:.3} mm",
         mesh.triangles.len(),
         min_gap(&free),
         closed.len(),
-        min_gap(&closed)
+        min_gap(&closed),
+        metrics.coapting_pairs,
+        metrics.coaptation_area,
+        100.0 * metrics.coaptation_area / model.faces.iter().map(|f| f.membrane.area).sum::<f64>(),
+        model.faces.iter().map(|f| f.membrane.area).sum::<f64>(),
+        metrics.folded_triangles,
+        open.free_edge_to_axis,
+        metrics.free_edge_to_axis,
+        target,
+        metrics.mean_effective_strain,
+        metrics.max_effective_strain,
     );
     assert!(min_gap(&free) < 0.5 * h, "without contact the leaflets must meet or cross");
-    assert!(min_gap(&closed) >= 0.95 * h);
-    assert!(coapting > 0, "the leaflets must coapt");
+    assert!(min_gap(&closed) >= 0.95 * h, "interpenetration beyond 5 % of the thickness");
+    assert!(metrics.coapting_pairs > 0 && metrics.coaptation_area > 0.0, "the leaflets must coapt");
+    assert_eq!(metrics.folded_triangles, 0);
+    // Every leaflet's free edge reaches the centre (open: far out).
+    assert_eq!(metrics.free_edge_to_axis.len(), 3);
+    for ((_, closed), (_, open)) in metrics.free_edge_to_axis.iter().zip(&open.free_edge_to_axis) {
+        assert!(*open > 0.5 * radius && *closed < 0.25 * radius, "free edge to axis: open {open}, closed {closed}");
+    }
 }

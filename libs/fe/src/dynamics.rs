@@ -11,8 +11,10 @@
 
 use nalgebra::Vector3;
 
+use vt_observe::{Observer, Stage};
+
 use crate::statics::Constraints;
-use crate::system::System;
+use crate::system::{Assembled, System};
 use crate::{FeError, ShellModel};
 
 /// Time integration scheme.
@@ -39,17 +41,35 @@ pub struct DynamicSettings {
     pub max_iterations: usize,
     /// Successive cut-backs allowed before the run is declared divergent.
     pub max_retries: usize,
-    /// Relative residual tolerance (‖R‖ ≤ tol·‖R₀‖ of the step), FEBio `rtol`.
+    /// Relative residual tolerance ‖R₁‖ ≤ tol·‖R₀‖ (R₀ the first residual of the step), like
+    /// FEBio's `rtol` (which compares squared norms, so FEBio's 0.01 is 0.1 here); 0 turns the
+    /// residual criterion off (FEBio's default).
     pub residual_tolerance: f64,
     /// Relative displacement tolerance ‖Δy‖ ≤ tol·‖y − x_n‖, FEBio `dtol`.
     pub displacement_tolerance: f64,
-    /// Relative energy tolerance |Δy·R| ≤ tol·|Δy₀·R₀|, FEBio `etol`.
+    /// Relative energy tolerance α|d·R₁| ≤ tol·|d₀·R₀|, FEBio `etol`.
     pub energy_tolerance: f64,
     /// Absolute residual below which a step is converged [N].
     pub absolute_residual: f64,
+    /// Round-off floor: a step is also converged when ‖R‖ ≤ residual_floor · ‖Σ|f_e|‖, the
+    /// norm of the summed magnitudes of all force contributions (internal, pressure, contact,
+    /// inertia) per DOF. Near rest the residual cannot drop further (round-off in the sum of
+    /// cancelling forces and in the linear solve), so relative criteria would never be met.
+    pub residual_floor: f64,
+    /// Modified Newton: the factorised tangent is kept for the next iteration when that
+    /// iteration reduced ‖R‖ below `reform_ratio` times its start value with a full (limited)
+    /// step; otherwise the tangent is formed anew. 0 gives full Newton.
+    pub reform_ratio: f64,
+    /// Maximum trial points of the line search per Newton iteration.
+    pub max_line_search: usize,
+    /// Line-search tolerance (FEBio `lstol`): a trial point is accepted when the slope of the
+    /// potential along the Newton direction has dropped to this fraction of its initial value.
+    pub line_search_tolerance: f64,
 }
 
 impl Default for DynamicSettings {
+    /// Tissue density, generalised-α ρ∞ = 0.5, FEBio's convergence defaults (dtol 1e-3,
+    /// etol 1e-2) with a residual criterion of 1e-2.
     fn default() -> Self {
         DynamicSettings {
             density: 1.1e-9,
@@ -61,10 +81,14 @@ impl Default for DynamicSettings {
             optimal_iterations: 6,
             max_iterations: 25,
             max_retries: 8,
-            residual_tolerance: 1e-8,
-            displacement_tolerance: 1e-8,
-            energy_tolerance: 1e-12,
+            residual_tolerance: 1e-2,
+            displacement_tolerance: 1e-3,
+            energy_tolerance: 1e-2,
             absolute_residual: 1e-12,
+            residual_floor: 1e-10,
+            reform_ratio: 0.5,
+            max_line_search: 10,
+            line_search_tolerance: 0.9,
         }
     }
 }
@@ -134,19 +158,57 @@ struct State {
     a: Vec<Vector3<f64>>,
 }
 
+/// Name of the observer stage of a dynamic run.
+pub const DYNAMICS_STAGE: &str = "fe dynamics";
+
 /// Runs from rest at the reference configuration (plus `initial_velocity` if given) to
 /// `end_time`. Prescribed displacements are `constraints.displacement(t, v)` with t the time in
 /// seconds. Never panics on divergence: the frames computed so far are returned with the error.
+///
+/// Progress goes to `observer` in the stage [`DYNAMICS_STAGE`] (total 1000): after every
+/// converged step `Progress` with done = 1000·t/end_time and the values `"time"` [s],
+/// `"time step"` [s], `"newton iterations"`, `"reformations"` (tangent factorisations) and
+/// `"step residual"` [N] (iteration = the step number, from 1); after every Newton iteration
+/// the value `"residual"` [N] (iteration = the running Newton iteration count over the run,
+/// rejected attempts included) for convergence curves; a `Note` for every cut-back; at the end
+/// `"factorisations"` and `"linear solve seconds"` (wall time, for profiling).
 pub fn solve_dynamic(
     model: &ShellModel,
     loads: &DynamicLoads,
     constraints: &Constraints,
     initial_velocity: Option<&[Vector3<f64>]>,
     settings: &DynamicSettings,
+    observer: &dyn Observer,
 ) -> DynamicRun {
     let mut frames = Vec::new();
-    let error = run(model, loads, constraints, initial_velocity, settings, &mut frames).err();
+    let stage = Stage::start(observer, DYNAMICS_STAGE, 1000);
+    let error = run(model, loads, constraints, initial_velocity, settings, &stage, &mut frames).err();
+    if let Some(e) = &error {
+        stage.note(&format!("stopped: {e}"));
+    }
     DynamicRun { frames, error }
+}
+
+/// A converged step.
+struct StepResult {
+    state: State,
+    iterations: usize,
+    reformations: usize,
+    residual: f64,
+    strain_energy: f64,
+}
+
+/// Reports the residual of every Newton iteration, numbered over the whole run.
+struct Monitor<'s, 'o> {
+    stage: &'s Stage<'o>,
+    iterations: u64,
+}
+
+impl Monitor<'_, '_> {
+    fn residual(&mut self, r: f64) {
+        self.iterations += 1;
+        self.stage.value("residual", self.iterations, r);
+    }
 }
 
 fn run(
@@ -155,6 +217,7 @@ fn run(
     constraints: &Constraints,
     initial_velocity: Option<&[Vector3<f64>]>,
     settings: &DynamicSettings,
+    stage: &Stage,
     frames: &mut Vec<Frame>,
 ) -> Result<(), FeError> {
     let n = model.vertex_count();
@@ -167,6 +230,7 @@ fn run(
     }
     let fixed: Vec<bool> = constraints.fixed.iter().flat_map(|f| f.iter().copied()).collect();
     let mut system = System::new(model, &fixed)?;
+    system.regularise = true;
     let mass = lumped_masses(model, settings.density);
     let v0 = match initial_velocity {
         Some(v) if v.len() == n => v.to_vec(),
@@ -175,13 +239,22 @@ fn run(
     };
     let mut state = State { x: model.reference.clone(), v: v0, a: vec![Vector3::zeros(); n] };
     let (mut time, mut dt, mut retries) = (0.0, settings.initial_step, 0);
+    let mut monitor = Monitor { stage, iterations: 0 };
     while time < settings.end_time * (1.0 - 1e-12) {
         let step = dt.min(settings.end_time - time);
-        match advance(model, &mut system, &mass, loads, constraints, settings, &k, &state, time, step) {
-            Ok((next, iterations, strain_energy)) => {
+        match advance(model, &mut system, &mass, loads, constraints, settings, &k, &state, time, step, &mut monitor) {
+            Ok(result) => {
                 time += step;
                 retries = 0;
-                state = next;
+                state = result.state;
+                let (iterations, strain_energy) = (result.iterations, result.strain_energy);
+                let number = frames.len() as u64 + 1;
+                stage.progress((1000.0 * time / settings.end_time).round().clamp(0.0, 1000.0) as u64);
+                stage.value("time", number, time);
+                stage.value("time step", number, step);
+                stage.value("newton iterations", number, iterations as f64);
+                stage.value("reformations", number, result.reformations as f64);
+                stage.value("step residual", number, result.residual);
                 let kinetic_energy = 0.5 * state.v.iter().zip(&mass).map(|(v, m)| m * v.norm_squared()).sum::<f64>();
                 frames.push(Frame {
                     time,
@@ -199,6 +272,7 @@ fn run(
                 retries += 1;
                 dt *= 0.5;
                 if retries > settings.max_retries || dt < settings.min_step {
+                    report_solver(stage, &system, frames.len());
                     return Err(FeError::DynamicDiverged {
                         step: frames.len() + 1,
                         time: time + step,
@@ -210,14 +284,25 @@ fn run(
                         reason: failure.2,
                     });
                 }
+                stage.note(&format!(
+                    "step {} at t = {:.6} s with Δt = {step:.3e} s failed ({}); retry {retries} with Δt = {dt:.3e} s",
+                    frames.len() + 1,
+                    time + step,
+                    &failure.2
+                ));
             }
         }
     }
+    report_solver(stage, &system, frames.len());
     Ok(())
 }
 
-/// Residual, tangent values and strain energy at one iterate.
-type Evaluated = (Vec<f64>, Option<Vec<f64>>, f64);
+/// End-of-run solver statistics: `"linear solve seconds"` (wall time in factorisations and
+/// solves, for profiling only) and `"factorisations"`, with iteration = the number of steps.
+fn report_solver(stage: &Stage, system: &System, steps: usize) {
+    stage.value("linear solve seconds", steps as u64, system.solve_seconds);
+    stage.value("factorisations", steps as u64, system.factorizations as f64);
+}
 
 fn norm(v: &[f64]) -> f64 {
     v.iter().map(|x| x * x).sum::<f64>().sqrt()
@@ -225,6 +310,11 @@ fn norm(v: &[f64]) -> f64 {
 
 /// One time step: Newton on the positions at t + Δt. Returns the new state, the iterations
 /// and the strain energy, or (residual, displacement, reason) on failure.
+///
+/// Convergence as FEBio's (checked after each line-searched update Δy = α d, with R₁ the
+/// residual at the updated positions): ‖Δy‖ ≤ dtol ‖y − x_n‖, α|d·R₁| ≤ etol |d₀·R₀| and
+/// ‖R₁‖ ≤ rtol ‖R₀‖ (R₀, d₀: the first residual and Newton direction of the step), or
+/// ‖R₁‖ ≤ the absolute floor.
 #[allow(clippy::too_many_arguments)]
 fn advance(
     model: &ShellModel,
@@ -237,12 +327,15 @@ fn advance(
     s: &State,
     time: f64,
     dt: f64,
-) -> Result<(State, usize, f64), (f64, f64, String)> {
+    monitor: &mut Monitor,
+) -> Result<StepResult, (f64, f64, String)> {
     let n = s.x.len();
     let t_new = time + dt;
     let pressure = (loads.pressure)(time + k.alpha_f * dt);
     let predictor: Vec<Vector3<f64>> =
         (0..n).map(|i| s.x[i] + s.v[i] * dt + s.a[i] * (dt * dt * (0.5 - k.beta))).collect();
+    // Initial guess: prescribed positions at t + Δt, free DOFs moved at constant velocity as
+    // far as the contact step limiter allows (the guess must not carry a surface through another).
     let mut y = s.x.clone();
     for (v, fixed) in constraints.fixed.iter().enumerate() {
         if fixed.iter().any(|&f| f) {
@@ -253,11 +346,20 @@ fn advance(
         }
     }
     let c_mass = k.alpha_m / (k.beta * dt * dt);
-    // Residual (and tangent values) at y.
     let mid_point = |y: &[Vector3<f64>]| -> Vec<Vector3<f64>> {
         (0..n).map(|i| s.x[i] * (1.0 - k.alpha_f) + y[i] * k.alpha_f).collect()
     };
-    let evaluate = |system: &mut System, y: &[Vector3<f64>], with_tangent: bool| -> Result<Evaluated, String> {
+    let coasting: Vec<f64> = system
+        .dof_to_free
+        .iter()
+        .enumerate()
+        .filter(|(_, &f)| f != u32::MAX)
+        .map(|(g, _)| s.v[g / 3][g % 3] * dt)
+        .collect();
+    let fraction = model.contact_step_limit(system, &mid_point(&y), &coasting, k.alpha_f);
+    system.add_free(&mut y, &coasting, fraction);
+    // Residual (and tangent values) at y.
+    let evaluate = |system: &mut System, y: &[Vector3<f64>], with_tangent: bool| -> Result<Assembled, String> {
         let mid = mid_point(y);
         let mut assembled = model.assemble(system, &mid, pressure, with_tangent).map_err(|e| e.to_string())?;
         for (g, &f) in system.dof_to_free.iter().enumerate() {
@@ -266,60 +368,116 @@ fn advance(
                 let a_new = (y[i][c] - predictor[i][c]) / (k.beta * dt * dt);
                 let a_mid = (1.0 - k.alpha_m) * s.a[i][c] + k.alpha_m * a_new;
                 assembled.residual[f as usize] += mass[i] * a_mid;
+                assembled.magnitude[f as usize] += (mass[i] * a_mid).abs();
             }
         }
         if let Some(vals) = assembled.values.as_mut() {
-            let mut k_scaled: Vec<f64> = vals.iter().map(|v| v * k.alpha_f).collect();
-            system.add_diagonal(&mut k_scaled, |g| mass[g / 3] * c_mass);
-            *vals = k_scaled;
+            vals.iter_mut().for_each(|v| *v *= k.alpha_f);
+            system.add_diagonal(vals, |g| mass[g / 3] * c_mass);
         }
-        Ok((assembled.residual, assembled.values, assembled.energy))
+        Ok(assembled)
     };
-    let (mut r0, mut e0) = (None, None);
+    // The converged state at y (after `iterations` updates) with its strain energy.
+    let finish = |system: &mut System,
+                  y: Vec<Vector3<f64>>,
+                  energy_at_y: Option<f64>,
+                  iterations: usize,
+                  reformations: usize,
+                  residual: f64,
+                  step: f64| {
+        if let Some(gap) = model.contact_violation(&y) {
+            return Err((residual, step, format!("end-of-step contact gap {gap:.4} mm: the step overshoots")));
+        }
+        // With α_f = 1 the last evaluation was at y itself.
+        let strain = match energy_at_y {
+            Some(e) if k.alpha_f == 1.0 => e,
+            _ => model.assemble(system, &y, 0.0, false).map_err(|e| (residual, step, e.to_string()))?.energy,
+        };
+        let a_new: Vec<Vector3<f64>> = (0..n).map(|i| (y[i] - predictor[i]) / (k.beta * dt * dt)).collect();
+        let v_new: Vec<Vector3<f64>> =
+            (0..n).map(|i| s.v[i] + (s.a[i] * (1.0 - k.gamma) + a_new[i] * k.gamma) * dt).collect();
+        Ok(StepResult {
+            state: State { x: y, v: v_new, a: a_new },
+            iterations,
+            reformations,
+            residual,
+            strain_energy: strain,
+        })
+    };
+    let mut current = evaluate(system, &y, true).map_err(|e| (f64::NAN, f64::NAN, e))?;
+    let r_first = norm(&current.residual);
+    let mut e_first = None;
+    let mut reforms = 0usize;
+    let total = |y: &[Vector3<f64>]| y.iter().zip(&s.x).map(|(a, b)| (a - b).norm_squared()).sum::<f64>().sqrt();
     for iteration in 0..settings.max_iterations {
-        let (residual, values, _) = evaluate(system, &y, true).map_err(|e| (f64::NAN, f64::NAN, e))?;
-        let r = norm(&residual);
+        let r = norm(&current.residual);
+        monitor.residual(r);
         if !r.is_finite() {
             return Err((r, f64::NAN, "non-finite residual".into()));
         }
-        let r_first = *r0.get_or_insert(r);
-        let values = values.ok_or((r, f64::NAN, "tangent missing".to_string()))?;
-        let mut d: Vec<f64> = residual.iter().map(|v| -v).collect();
-        system.solve(&values, &mut d).map_err(|e| (r, f64::NAN, e.to_string()))?;
-        let energy = d.iter().zip(&residual).map(|(a, b)| a * b).sum::<f64>().abs();
-        let e_first = *e0.get_or_insert(energy);
-        let mut alpha = model.contact_step_limit(system, &mid_point(&y), &d, k.alpha_f);
+        let floor = settings.absolute_residual.max(settings.residual_floor * current.force_scale());
+        if r <= floor {
+            return finish(system, y, Some(current.energy), iteration, reforms, r, 0.0);
+        }
+        // Modified Newton: the factor of the last reformed tangent is reused while it
+        // contracts the residual well; a fresh tangent is formed when it does not.
+        let fresh = current.values.is_some();
+        if let Some(tangent) = current.values.take() {
+            system.factorize(&tangent).map_err(|e| (r, f64::NAN, e.to_string()))?;
+            reforms += 1;
+        }
+        let mut d: Vec<f64> = current.residual.iter().map(|v| -v).collect();
+        system.solve_factored(&mut d).map_err(|e| (r, f64::NAN, e.to_string()))?;
+        let g0 = dot(&d, &current.residual);
+        let e0 = *e_first.get_or_insert(g0.abs());
+        let limit = model.contact_step_limit(system, &mid_point(&y), &d, k.alpha_f);
+        let mut alpha = limit;
         let mut accepted = None;
-        for _ in 0..10 {
+        for _ in 0..settings.max_line_search {
             let mut trial = y.clone();
             system.add_free(&mut trial, &d, alpha);
-            if let Ok((rt, _, _)) = evaluate(system, &trial, false) {
-                if norm(&rt) < r || r <= settings.absolute_residual {
-                    accepted = Some(trial);
-                    break;
-                }
+            let Ok(at_trial) = evaluate(system, &trial, false) else {
+                alpha *= 0.5;
+                continue;
+            };
+            // Energy line search (FEBio's): g(α) = d·R(y + α d) is the slope of the potential
+            // along d; accept where it has dropped to lstol |g(0)|, or at the limit if still
+            // descending, else move α to the secant root of g. A step that lowers ‖R‖ is
+            // always acceptable.
+            let g = dot(&d, &at_trial.residual);
+            if (g0 < 0.0 && g <= settings.line_search_tolerance * g0.abs()) || norm(&at_trial.residual) < r {
+                accepted = Some((alpha, trial, at_trial));
+                break;
             }
-            alpha *= 0.5;
+            alpha =
+                if g0 < 0.0 && g > 0.0 { (alpha * g0 / (g0 - g)).clamp(0.1 * alpha, 0.5 * alpha) } else { 0.5 * alpha };
         }
-        let Some(trial) = accepted else {
-            return Err((r, norm(&d), "line search found no decrease of the residual".into()));
+        let Some((alpha, trial, at_trial)) = accepted else {
+            if !fresh {
+                // The reused factor gave a poor direction: form the tangent here and retry.
+                current = evaluate(system, &y, true).map_err(|e| (r, f64::NAN, e))?;
+                continue;
+            }
+            return Err((r, norm(&d), "line search found no acceptable step".into()));
         };
         y = trial;
-        let step_norm = alpha * norm(&d);
-        let total: f64 = y.iter().zip(&s.x).map(|(a, b)| (a - b).norm_squared()).sum::<f64>().sqrt();
-        let converged_r = r <= settings.residual_tolerance * r_first || r <= settings.absolute_residual;
-        let converged_d = step_norm <= settings.displacement_tolerance * total.max(1e-300);
-        let converged_e = energy <= settings.energy_tolerance * e_first.max(1e-300);
-        if (converged_d && (converged_r || converged_e)) || r <= settings.absolute_residual {
-            if let Some(gap) = model.contact_violation(&y) {
-                return Err((r, step_norm, format!("end-of-step contact gap {gap:.4} mm: the step overshoots")));
-            }
-            let (_, _, strain) = evaluate(system, &y, false).map_err(|e| (r, step_norm, e))?;
-            let a_new: Vec<Vector3<f64>> = (0..n).map(|i| (y[i] - predictor[i]) / (k.beta * dt * dt)).collect();
-            let v_new: Vec<Vector3<f64>> =
-                (0..n).map(|i| s.v[i] + (s.a[i] * (1.0 - k.gamma) + a_new[i] * k.gamma) * dt).collect();
-            return Ok((State { x: y, v: v_new, a: a_new }, iteration + 1, strain));
+        current = at_trial;
+        let r1 = norm(&current.residual);
+        let step = alpha * norm(&d);
+        let converged = (step <= settings.displacement_tolerance * total(&y)
+            && alpha * dot(&d, &current.residual).abs() <= settings.energy_tolerance * e0
+            && (settings.residual_tolerance == 0.0 || r1 <= settings.residual_tolerance * r_first))
+            || r1 <= settings.absolute_residual.max(settings.residual_floor * current.force_scale());
+        if converged {
+            return finish(system, y, Some(current.energy), iteration + 1, reforms, r1, step);
+        }
+        if r1 > settings.reform_ratio * r || alpha < limit {
+            current = evaluate(system, &y, true).map_err(|e| (r1, step, e))?;
         }
     }
     Err((f64::NAN, f64::NAN, format!("no convergence in {} iterations", settings.max_iterations)))
+}
+
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
 }

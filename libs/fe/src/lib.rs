@@ -9,9 +9,15 @@
 //! mirror-symmetric boundary edges.
 //!
 //! Solvers: static/quasi-static Newton with line search and load stepping ([`statics`]);
-//! implicit Newmark / generalised-α dynamics with time-step control ([`dynamics`]); sparse
-//! Cholesky (faer) with LU fallback; parallel element evaluation, sequential assembly in face
-//! order (bitwise deterministic for any thread count). Frames as VTK files ([`frames`]).
+//! implicit Newmark / generalised-α dynamics with time-step control ([`dynamics`]): FEBio's
+//! convergence norms and energy line search, modified Newton (the factorised tangent is reused
+//! while it contracts the residual), a round-off floor relative to the cancelling forces.
+//! Sparse Cholesky (faer; symbolic factor once per sparsity pattern, the contact pattern
+//! reserved for pairs within 1.25 d̂) with LU fallback; parallel element evaluation into a
+//! reused tangent buffer, sequential assembly in face order (bitwise deterministic for any
+//! thread count). Progress through a `vt_observe::Observer`. Frames as VTK files ([`frames`]);
+//! closure measures (coaptation area, gaps, folds, free edge to axis, strain) in
+//! [`closure_metrics`].
 //!
 //! Mesh requirement for accurate bending: the averaged mid-edge normal is exact for
 //! quadratic surfaces only on "parallelogram" meshes (see [`bending`]); elsewhere bending
@@ -19,13 +25,16 @@
 //! jittered grid). The membrane, which carries the closing valve, is unaffected.
 //!
 //! Contact ([`contact`], optional): penalty on vertex–triangle mid-surface distances with a
-//! thickness offset, spatial-hash search at every evaluation, a step limiter in the line search.
+//! thickness offset, spatial-hash search at every evaluation (exclusions precomputed), a
+//! relative-motion step limiter in the line search.
 //!
-//! Not (yet) here: edge–edge contact, the FEBio `.feb` export, the CLI.
+//! Not (yet) here: edge–edge contact, the FEBio `.feb` export.
 //! Units: mm, N, MPa, tonne/mm³, s.
 
 pub mod bending;
+pub mod closure_metrics;
 pub mod contact;
+mod contact_search;
 pub mod dynamics;
 mod error;
 pub mod frames;
@@ -37,13 +46,14 @@ pub mod pressure;
 pub mod statics;
 mod system;
 
+pub use closure_metrics::{closure_metrics, ClosureMetrics};
 pub use contact::ContactSettings;
-pub use dynamics::{solve_dynamic, DynamicLoads, DynamicRun, DynamicSettings, Frame, Integrator};
+pub use dynamics::{solve_dynamic, DynamicLoads, DynamicRun, DynamicSettings, Frame, Integrator, DYNAMICS_STAGE};
 pub use error::FeError;
 pub use frames::{frame_mesh, write_frames};
 pub use material::{Compressibility, LeeSacks, MaterialError, MembraneResponse, VolumetricModel, MMHG_IN_MPA};
 pub use model::{AnnulusSupport, FaceState, ShellModel, ShellSettings, SymmetryPlane};
-pub use statics::{solve_static, Constraints, Loads, StaticSettings, StaticSolution, StepReport};
+pub use statics::{solve_static, Constraints, Loads, StaticSettings, StaticSolution, StepReport, STATICS_STAGE};
 
 #[cfg(test)]
 mod contact_tests;

@@ -8,7 +8,8 @@ use rayon::prelude::*;
 use vt_mesh::{BoundaryTag, TriMesh};
 
 use crate::bending::{BendingReference, EdgeKind};
-use crate::contact::{contact_terms, step_limit, ContactGeometry, ContactSettings};
+use crate::contact::{contact_terms, ContactSettings};
+use crate::contact_search::{close_pairs, step_limit, ContactGeometry};
 use crate::material::LeeSacks;
 use crate::membrane::MembraneReference;
 use crate::pressure::{pressure_force, pressure_stiffness};
@@ -68,13 +69,16 @@ pub(crate) struct Face {
     pub bending: Option<BendingReference>,
 }
 
-/// Per-face contribution: internal minus external force and the symmetric tangent over
-/// the 6-slot stencil (slots without a vertex are zero).
+/// Per-face contribution: internal minus external force over the 6-slot stencil (slots
+/// without a vertex are zero). The symmetric 18×18 tangents are written into a separate
+/// buffer that is reused between evaluations (they are large: no copies, no allocation).
 #[derive(Debug, Clone)]
 pub(crate) struct FaceTerms {
     pub energy: f64,
     pub force: SVector<f64, 18>,
-    pub tangent: Option<SMatrix<f64, 18, 18>>,
+    /// Sum of the magnitudes of the force parts (internal, pressure, bending) per DOF: the
+    /// scale of the forces that cancel in the residual.
+    pub magnitude: SVector<f64, 18>,
 }
 
 /// Output quantities of one face in the current configuration.
@@ -86,6 +90,15 @@ pub struct FaceState {
     pub green_lagrange: nalgebra::Matrix3<f64>,
     /// Current area / reference area.
     pub areal_stretch: f64,
+}
+
+impl FaceState {
+    /// Effective strain √(E′:E′), E′ = E − tr(E)/3 I, of the 3D Green–Lagrange tensor (the
+    /// paper's definition, thickness component included, no ⅔ factor).
+    pub fn effective_strain(&self) -> f64 {
+        let e = &self.green_lagrange;
+        (e - nalgebra::Matrix3::identity() * (e.trace() / 3.0)).norm()
+    }
 }
 
 /// A leaflet mesh prepared for the solver.
@@ -175,7 +188,7 @@ impl ShellModel {
         let contact = match settings.contact {
             Some(c) => {
                 c.validate()?;
-                Some((c, ContactGeometry::new(&reference, tris, mesh.leaflet.clone())))
+                Some((c, ContactGeometry::new(&reference, tris, mesh.leaflet.clone(), &c)))
             }
             None => None,
         };
@@ -198,14 +211,28 @@ impl ShellModel {
         &self.settings
     }
 
-    /// Element terms of all faces, computed in parallel and returned in face order.
+    /// Element terms of all faces, computed in parallel and returned in face order; with
+    /// `tangents`, each face's tangent is written to its slot of that buffer.
     pub(crate) fn face_terms(
         &self,
         x: &[Vector3<f64>],
         pressure: f64,
-        with_tangent: bool,
+        tangents: Option<&mut Vec<SMatrix<f64, 18, 18>>>,
     ) -> Result<Vec<FaceTerms>, FeError> {
-        self.faces.par_iter().enumerate().map(|(f, face)| self.one_face(f, face, x, pressure, with_tangent)).collect()
+        match tangents {
+            Some(buffer) => {
+                buffer.resize(self.faces.len(), SMatrix::zeros());
+                self.faces
+                    .par_iter()
+                    .zip(buffer.par_iter_mut())
+                    .enumerate()
+                    .map(|(f, (face, k))| self.one_face(f, face, x, pressure, Some(k)))
+                    .collect()
+            }
+            None => {
+                self.faces.par_iter().enumerate().map(|(f, face)| self.one_face(f, face, x, pressure, None)).collect()
+            }
+        }
     }
 
     /// Face terms and contact terms assembled into the free residual (and tangent values). The
@@ -217,15 +244,24 @@ impl ShellModel {
         pressure: f64,
         with_tangent: bool,
     ) -> Result<Assembled, FeError> {
-        let terms = self.face_terms(x, pressure, with_tangent)?;
+        let mut tangents = std::mem::take(&mut system.tangents);
+        let terms = self.face_terms(x, pressure, with_tangent.then_some(&mut tangents))?;
         let pairs = match &self.contact {
-            Some((settings, geometry)) => contact_terms(geometry, settings, &self.reference, x, with_tangent)?,
+            Some((settings, geometry)) => contact_terms(geometry, settings, x, with_tangent)?,
             None => Vec::new(),
         };
-        if with_tangent {
-            system.ensure_contact_pattern(self, &pairs);
+        if let (true, Some((settings, geometry))) = (with_tangent, &self.contact) {
+            if !system.has_couplings(&pairs) {
+                let wide = close_pairs(geometry, x, 1.25 * settings.activation());
+                let quads = wide.iter().map(|&(v, t, _)| {
+                    let tri = geometry.triangles[t];
+                    [v, tri[0], tri[1], tri[2]]
+                });
+                system.grow_pattern(self, quads.chain(pairs.iter().map(|p| p.vertices)));
+            }
         }
-        let mut assembled = system.assemble(self, &terms);
+        let mut assembled = system.assemble(self, &terms, with_tangent.then_some(&tangents[..]));
+        system.tangents = tangents;
         system.add_contact(&mut assembled, &pairs)?;
         Ok(assembled)
     }
@@ -237,14 +273,14 @@ impl ShellModel {
         let Some((settings, geometry)) = &self.contact else { return 1.0 };
         let mut step = vec![Vector3::zeros(); x.len()];
         system.add_free(&mut step, d, scale);
-        step_limit(geometry, settings, &self.reference, x, &step)
+        step_limit(geometry, settings, x, &step)
     }
 
     /// Minimum distance over admissible vertex–triangle pairs closer than `radius` at x
     /// (`None` without contact or without such pairs): the contact gap measure of the tests.
     pub fn min_contact_distance(&self, x: &[Vector3<f64>], radius: f64) -> Option<f64> {
-        let (settings, geometry) = self.contact.as_ref()?;
-        let pairs = crate::contact::close_pairs(geometry, settings, &self.reference, x, radius);
+        let (_, geometry) = self.contact.as_ref()?;
+        let pairs = close_pairs(geometry, x, radius);
         pairs.iter().map(|p| p.2).reduce(f64::min)
     }
 
@@ -252,7 +288,7 @@ impl ShellModel {
     pub(crate) fn contact_violation(&self, x: &[Vector3<f64>]) -> Option<f64> {
         let (settings, geometry) = self.contact.as_ref()?;
         let limit = (1.0 - settings.penetration_tolerance) * settings.offset;
-        let pairs = crate::contact::close_pairs(geometry, settings, &self.reference, x, limit);
+        let pairs = close_pairs(geometry, x, limit);
         pairs.iter().map(|p| p.2).reduce(f64::min)
     }
 
@@ -260,8 +296,20 @@ impl ShellModel {
     /// at x (0 without contact): leaflets coapt when this is > 0.
     pub fn coapting_pairs(&self, x: &[Vector3<f64>]) -> usize {
         let Some((settings, geometry)) = &self.contact else { return 0 };
-        let pairs = crate::contact::close_pairs(geometry, settings, &self.reference, x, settings.activation());
+        let pairs = close_pairs(geometry, x, settings.activation());
         pairs.iter().filter(|&&(v, t, _)| geometry.vertex_leaflet[v].is_some_and(|l| l != geometry.leaflet[t])).count()
+    }
+
+    /// Reference area [mm²] of the vertices in contact with another leaflet at x: the lumped
+    /// area (⅓ of the adjacent triangles) of every vertex that has a pair with a triangle of a
+    /// different leaflet inside the activation distance (0 without contact).
+    pub fn coaptation_area(&self, x: &[Vector3<f64>]) -> f64 {
+        let Some((settings, geometry)) = &self.contact else { return 0.0 };
+        let mut coapting = vec![false; x.len()];
+        for (v, t, _) in close_pairs(geometry, x, settings.activation()) {
+            coapting[v] |= geometry.vertex_leaflet[v].is_some_and(|l| l != geometry.leaflet[t]);
+        }
+        coapting.iter().zip(&geometry.vertex_area).filter(|(c, _)| **c).map(|(_, a)| a).sum()
     }
 
     fn one_face(
@@ -270,8 +318,9 @@ impl ShellModel {
         face: &Face,
         x: &[Vector3<f64>],
         pressure: f64,
-        with_tangent: bool,
+        tangent: Option<&mut SMatrix<f64, 18, 18>>,
     ) -> Result<FaceTerms, FeError> {
+        let with_tangent = tangent.is_some();
         let tri: [Vector3<f64>; 3] = std::array::from_fn(|s| x[face.stencil[s].unwrap_or(0)]);
         let h = self.settings.thickness;
         let mem = face
@@ -279,25 +328,29 @@ impl ShellModel {
             .evaluate(&self.settings.material, h, &tri, with_tangent)
             .map_err(|source| FeError::Material { triangle: f, source })?;
         let mut force = SVector::<f64, 18>::zeros();
-        force.fixed_rows_mut::<9>(0).copy_from(&(mem.gradient - pressure_force(pressure, &tri)));
+        let mut magnitude = SVector::<f64, 18>::zeros();
+        let external = pressure_force(pressure, &tri);
+        force.fixed_rows_mut::<9>(0).copy_from(&(mem.gradient - external));
+        magnitude.fixed_rows_mut::<9>(0).copy_from(&(mem.gradient.abs() + external.abs()));
         let mut energy = mem.energy;
-        let mut tangent = with_tangent.then(|| {
-            let mut k = SMatrix::<f64, 18, 18>::zeros();
+        let mut tangent = tangent;
+        if let Some(k) = tangent.as_mut() {
+            k.fill(0.0);
             let kp = pressure_stiffness(pressure, &tri);
             let sym = mem.hessian.unwrap_or_default() - (kp + kp.transpose()) * 0.5;
             k.fixed_view_mut::<9, 9>(0, 0).copy_from(&sym);
-            k
-        });
+        }
         if let Some(bending) = &face.bending {
             let xs: [Vector3<f64>; 6] = std::array::from_fn(|s| x[face.stencil[s].unwrap_or(0)]);
             let b = bending.evaluate(&xs, with_tangent);
             energy += b.energy;
             force += b.gradient;
+            magnitude += b.gradient.abs();
             if let (Some(k), Some(kb)) = (tangent.as_mut(), b.hessian) {
-                *k += kb;
+                **k += kb;
             }
         }
-        Ok(FaceTerms { energy, force, tangent })
+        Ok(FaceTerms { energy, force, magnitude })
     }
 
     /// Deformation gradient, Green–Lagrange strain and areal stretch of every face.

@@ -4,6 +4,8 @@
 
 use nalgebra::Vector3;
 
+use vt_observe::{Observer, Stage};
+
 use crate::system::System;
 use crate::{FeError, ShellModel};
 
@@ -100,16 +102,28 @@ pub struct Loads {
     pub nodal_forces: Vec<Vector3<f64>>,
 }
 
+/// Name of the observer stage of a static run.
+pub const STATICS_STAGE: &str = "fe statics";
+
 /// Solves for equilibrium under the loads (ramped by t) and the constraints.
 /// `initial_guess` (displacements) is added to the free DOFs before the first step: it lets a
 /// flat membrane, which has no transverse stiffness, start from a bulged state.
+///
+/// Progress goes to `observer` in the stage [`STATICS_STAGE`] (total 1000): after every
+/// converged load step `Progress` with done = 1000·t and the values `"load factor"`,
+/// `"newton iterations"` and `"step residual"` [N] (iteration = the step number, from 1);
+/// after every Newton iteration the value `"residual"` [N] (iteration = the running count);
+/// a `Note` for every cut-back.
 pub fn solve_static(
     model: &ShellModel,
     loads: &Loads,
     constraints: &Constraints,
     initial_guess: Option<&[Vector3<f64>]>,
     settings: &StaticSettings,
+    observer: &dyn Observer,
 ) -> Result<StaticSolution, FeError> {
+    let stage = Stage::start(observer, STATICS_STAGE, 1000);
+    let mut iterations = 0u64;
     let n = model.vertex_count();
     if constraints.fixed.len() != n {
         return Err(FeError::Settings(format!("{} constraint rows for {n} vertices", constraints.fixed.len())));
@@ -151,11 +165,20 @@ pub fn solve_static(
             }
         }
         let load = StepLoad { pressure: loads.pressure * t, nodal: &loads.nodal_forces, scale: t };
-        match newton(model, &mut system, &mut trial, &load, settings) {
+        let mut monitor = |r: f64| {
+            iterations += 1;
+            stage.value("residual", iterations, r);
+        };
+        match newton(model, &mut system, &mut trial, &load, settings, &mut monitor) {
             Ok(report) => {
                 x = trial;
                 t_done = t;
                 steps.push(StepReport { load_factor: t, ..report });
+                let number = steps.len() as u64;
+                stage.progress((1000.0 * t).round().clamp(0.0, 1000.0) as u64);
+                stage.value("load factor", number, t);
+                stage.value("newton iterations", number, report.iterations as f64);
+                stage.value("step residual", number, report.residual);
                 if report.iterations <= 4 {
                     dt *= 1.5;
                 }
@@ -174,6 +197,10 @@ pub fn solve_static(
                     });
                 }
                 dt *= 0.5;
+                stage.note(&format!(
+                    "load step to t = {t:.6} failed ({}); cut-back {cutbacks}, increment {dt:.3e}",
+                    failure.reason
+                ));
             }
         }
     }
@@ -222,6 +249,7 @@ fn newton(
     x: &mut [Vector3<f64>],
     load: &StepLoad,
     settings: &StaticSettings,
+    monitor: &mut dyn FnMut(f64),
 ) -> Result<StepReport, NewtonFailure> {
     let fail = |residual, displacement, reason: String| NewtonFailure { residual, displacement, reason };
     let mut r0 = None;
@@ -231,6 +259,7 @@ fn newton(
             model.assemble(system, x, load.pressure, true).map_err(|e| fail(f64::NAN, last_step, e.to_string()))?;
         assembled.energy -= apply_nodal(system, load, &mut assembled.residual, x, &model.reference);
         let r = norm(&assembled.residual);
+        monitor(r);
         let r_first = *r0.get_or_insert(r);
         if !r.is_finite() {
             return Err(fail(r, last_step, "non-finite residual".into()));

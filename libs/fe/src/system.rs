@@ -10,7 +10,7 @@ use faer::sparse::{SparseColMatRef, SymbolicSparseColMat};
 use faer::Side;
 use std::collections::BTreeSet;
 
-use nalgebra::Vector3;
+use nalgebra::{SMatrix, Vector3};
 
 use crate::contact::PairTerms;
 
@@ -18,6 +18,12 @@ use crate::model::{FaceTerms, ShellModel};
 use crate::FeError;
 
 const NONE: u32 = u32::MAX;
+
+/// A numeric factor of the tangent.
+enum Factor {
+    Llt(Llt<usize, f64>),
+    Lu(Box<Lu<usize, f64>>),
+}
 
 /// Free/fixed DOF numbering and the sparse pattern of the reduced tangent (both triangles).
 pub(crate) struct System {
@@ -29,6 +35,16 @@ pub(crate) struct System {
     positions: Vec<[u32; 324]>,
     llt: Option<SymbolicLlt<usize>>,
     lu: Option<SymbolicLu<usize>>,
+    /// The last numeric factor (kept for modified-Newton iterations).
+    factor: Option<Factor>,
+    /// Wall time spent in factorisations and solves [s] (reported, never used in a result).
+    pub solve_seconds: f64,
+    /// Numeric factorisations so far.
+    pub factorizations: usize,
+    /// On an indefinite tangent, factorise a diagonally shifted one before falling back to LU.
+    pub regularise: bool,
+    /// Reused buffer of the face tangents.
+    pub tangents: Vec<SMatrix<f64, 18, 18>>,
     /// Vertex pairs (lower, higher) coupled by contact, beyond the face stencils.
     couplings: BTreeSet<(usize, usize)>,
 }
@@ -37,7 +53,18 @@ pub(crate) struct System {
 pub(crate) struct Assembled {
     pub energy: f64,
     pub residual: Vec<f64>,
+    /// Per free DOF, the sum of the magnitudes of all force contributions (see
+    /// [`Assembled::force_scale`]).
+    pub magnitude: Vec<f64>,
     pub values: Option<Vec<f64>>,
+}
+
+impl Assembled {
+    /// ‖Σ|f_e|‖: the size of the forces that cancel in the residual. Round-off in their sum
+    /// and in the linear solve keeps ‖R‖ above a small multiple of ε times this.
+    pub fn force_scale(&self) -> f64 {
+        self.magnitude.iter().map(|m| m * m).sum::<f64>().sqrt()
+    }
 }
 
 impl System {
@@ -55,18 +82,39 @@ impl System {
             }
         }
         let (pattern, positions) = build_pattern(model, &dof_to_free, free_count, &BTreeSet::new());
-        Ok(System { dof_to_free, free_count, pattern, positions, llt: None, lu: None, couplings: BTreeSet::new() })
+        Ok(System {
+            dof_to_free,
+            free_count,
+            pattern,
+            positions,
+            llt: None,
+            lu: None,
+            factor: None,
+            tangents: Vec::new(),
+            solve_seconds: 0.0,
+            factorizations: 0,
+            regularise: false,
+            couplings: BTreeSet::new(),
+        })
     }
 
-    /// Makes room in the sparse pattern for the vertex couplings of the contact pairs. The
-    /// pattern only grows (couplings are kept once seen), so the symbolic factorisation is
-    /// redone only when a new vertex pair comes into contact.
-    pub fn ensure_contact_pattern(&mut self, model: &ShellModel, pairs: &[PairTerms]) {
-        let mut changed = false;
-        for pair in pairs {
+    /// Whether every vertex coupling of these contact pairs is already in the sparse pattern.
+    pub fn has_couplings(&self, pairs: &[PairTerms]) -> bool {
+        pairs.iter().all(|pair| {
             let p = pair.vertices[0];
-            for &q in &pair.vertices[1..] {
-                changed |= self.couplings.insert((p.min(q), p.max(q)));
+            pair.vertices[1..].iter().all(|&q| self.couplings.contains(&(p.min(q), p.max(q))))
+        })
+    }
+
+    /// Adds the vertex couplings of these (vertex, triangle) quadruples to the sparse pattern.
+    /// The pattern only grows (couplings are kept once seen), so the symbolic factorisation is
+    /// redone only when a new vertex pair comes into contact; callers pass the pairs of a wider
+    /// search radius than the contact itself, so that this is rare.
+    pub fn grow_pattern(&mut self, model: &ShellModel, quads: impl Iterator<Item = [usize; 4]>) {
+        let mut changed = false;
+        for v in quads {
+            for &q in &v[1..] {
+                changed |= self.couplings.insert((v[0].min(q), v[0].max(q)));
             }
         }
         if changed {
@@ -89,6 +137,7 @@ impl System {
             for (k, &d) in dofs.iter().enumerate() {
                 if d != NONE {
                     assembled.residual[d as usize] += pair.gradient[k];
+                    assembled.magnitude[d as usize] += pair.gradient[k].abs();
                 }
             }
             if let (Some(vals), Some(h)) = (assembled.values.as_mut(), &pair.hessian) {
@@ -107,22 +156,28 @@ impl System {
     }
 
     /// Sums the face terms into the free residual and (if present) the tangent values.
-    pub fn assemble(&self, model: &ShellModel, terms: &[FaceTerms]) -> Assembled {
+    pub fn assemble(
+        &self,
+        model: &ShellModel,
+        terms: &[FaceTerms],
+        tangents: Option<&[SMatrix<f64, 18, 18>]>,
+    ) -> Assembled {
         let mut residual = vec![0.0; self.free_count];
-        let with_tangent = terms.first().is_some_and(|t| t.tangent.is_some());
-        let mut values = with_tangent.then(|| vec![0.0; self.pattern.row_idx().len()]);
+        let mut magnitude = vec![0.0; self.free_count];
+        let mut values = tangents.map(|_| vec![0.0; self.pattern.row_idx().len()]);
         let mut energy = 0.0;
-        for ((face, t), pos) in model.faces.iter().zip(terms).zip(&self.positions) {
+        for (f, ((face, t), pos)) in model.faces.iter().zip(terms).zip(&self.positions).enumerate() {
             energy += t.energy;
             for k in 0..18 {
                 if let Some(v) = face.stencil[k / 3] {
                     let d = self.dof_to_free[3 * v + k % 3];
                     if d != NONE {
                         residual[d as usize] += t.force[k];
+                        magnitude[d as usize] += t.magnitude[k];
                     }
                 }
             }
-            if let (Some(vals), Some(k)) = (values.as_mut(), &t.tangent) {
+            if let (Some(vals), Some(k)) = (values.as_mut(), tangents.map(|t| &t[f])) {
                 for j in 0..18 {
                     for i in 0..18 {
                         let p = pos[18 * j + i];
@@ -133,14 +188,27 @@ impl System {
                 }
             }
         }
-        Assembled { energy, residual, values }
+        Assembled { energy, residual, magnitude, values }
     }
 
     /// Solves K d = rhs (in place) with sparse Cholesky, falling back to LU when K is not
     /// positive definite (buckled or compressed states, pressure load stiffness).
     pub fn solve(&mut self, values: &[f64], rhs: &mut [f64]) -> Result<(), FeError> {
-        use faer::linalg::solvers::Solve;
-        let n = self.free_count;
+        self.factorize(values)?;
+        self.solve_factored(rhs)
+    }
+
+    /// Factorises K (numeric only; the symbolic factor is kept per sparsity pattern) and keeps
+    /// the factor for [`System::solve_factored`], also across later pattern changes.
+    pub fn factorize(&mut self, values: &[f64]) -> Result<(), FeError> {
+        let start = std::time::Instant::now();
+        let result = self.factorize_timed(values);
+        self.solve_seconds += start.elapsed().as_secs_f64();
+        self.factorizations += 1;
+        result
+    }
+
+    fn factorize_timed(&mut self, values: &[f64]) -> Result<(), FeError> {
         let mat = SparseColMatRef::new(self.pattern.as_ref(), values);
         if self.llt.is_none() {
             self.llt = Some(
@@ -149,20 +217,59 @@ impl System {
             );
         }
         let sym = self.llt.clone().ok_or_else(|| FeError::LinearSolve("no symbolic factor".into()))?;
-        let mut x = faer::MatMut::from_column_major_slice_mut(rhs, n, 1);
-        if let Ok(llt) = Llt::try_new_with_symbolic(sym, mat, Side::Lower) {
-            llt.solve_in_place(&mut x);
-        } else {
-            if self.lu.is_none() {
-                self.lu = Some(
-                    SymbolicLu::try_new(self.pattern.as_ref())
-                        .map_err(|e| FeError::LinearSolve(format!("symbolic LU: {e:?}")))?,
-                );
+        self.factor = None;
+        if let Ok(llt) = Llt::try_new_with_symbolic(sym.clone(), mat, Side::Lower) {
+            self.factor = Some(Factor::Llt(llt));
+            return Ok(());
+        }
+        if self.regularise {
+            // Indefinite tangent (compressed, wrinkling membranes): K + μ diag|K| with growing μ
+            // is positive definite and gives a descent direction (a modified Newton step).
+            let col_ptr = self.pattern.col_ptr();
+            let row_idx = self.pattern.row_idx();
+            let diagonal: Vec<usize> = (0..self.free_count)
+                .filter_map(|c| row_idx[col_ptr[c]..col_ptr[c + 1]].binary_search(&c).ok().map(|k| col_ptr[c] + k))
+                .collect();
+            for shift in [1e-3, 1e-2, 1e-1, 1.0] {
+                let mut shifted = values.to_vec();
+                for &k in &diagonal {
+                    shifted[k] += shift * values[k].abs();
+                }
+                let mat = SparseColMatRef::new(self.pattern.as_ref(), &shifted);
+                if let Ok(llt) = Llt::try_new_with_symbolic(sym.clone(), mat, Side::Lower) {
+                    self.factor = Some(Factor::Llt(llt));
+                    return Ok(());
+                }
             }
-            let sym = self.lu.clone().ok_or_else(|| FeError::LinearSolve("no symbolic LU".into()))?;
-            let lu = Lu::try_new_with_symbolic(sym, mat)
-                .map_err(|e| FeError::LinearSolve(format!("tangent is singular: {e:?}")))?;
-            lu.solve_in_place(&mut x);
+        }
+        if self.lu.is_none() {
+            self.lu = Some(
+                SymbolicLu::try_new(self.pattern.as_ref())
+                    .map_err(|e| FeError::LinearSolve(format!("symbolic LU: {e:?}")))?,
+            );
+        }
+        let sym = self.lu.clone().ok_or_else(|| FeError::LinearSolve("no symbolic LU".into()))?;
+        let lu = Lu::try_new_with_symbolic(sym, mat)
+            .map_err(|e| FeError::LinearSolve(format!("tangent is singular: {e:?}")))?;
+        self.factor = Some(Factor::Lu(Box::new(lu)));
+        Ok(())
+    }
+
+    /// Solves with the last factor of [`System::factorize`] (in place).
+    pub fn solve_factored(&mut self, rhs: &mut [f64]) -> Result<(), FeError> {
+        let start = std::time::Instant::now();
+        let result = self.solve_factored_timed(rhs);
+        self.solve_seconds += start.elapsed().as_secs_f64();
+        result
+    }
+
+    fn solve_factored_timed(&self, rhs: &mut [f64]) -> Result<(), FeError> {
+        use faer::linalg::solvers::Solve;
+        let mut x = faer::MatMut::from_column_major_slice_mut(rhs, self.free_count, 1);
+        match &self.factor {
+            Some(Factor::Llt(f)) => f.solve_in_place(&mut x),
+            Some(Factor::Lu(f)) => f.solve_in_place(&mut x),
+            None => return Err(FeError::LinearSolve("no factorised tangent".into())),
         }
         if rhs.iter().all(|v| v.is_finite()) {
             Ok(())

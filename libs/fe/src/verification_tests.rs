@@ -30,6 +30,7 @@ fn membrane_patch_test_gives_uniform_strain() {
         &constraints,
         None,
         &StaticSettings { initial_steps: 2, ..Default::default() },
+        &vt_observe::Silent,
     )
     .unwrap();
     let max_err = sol
@@ -64,8 +65,8 @@ fn interior_bending_energy(
     let bent = ShellModel::new(&mesh, settings).unwrap();
     let flat = ShellModel::new(&mesh, ShellSettings { bending: false, ..settings }).unwrap();
     let x: Vec<Vector3<f64>> = bent.reference.iter().map(|p| map(p.x, p.y)).collect();
-    let tb = bent.face_terms(&x, 0.0, false).unwrap();
-    let tm = flat.face_terms(&x, 0.0, false).unwrap();
+    let tb = bent.face_terms(&x, 0.0, None).unwrap();
+    let tm = flat.face_terms(&x, 0.0, None).unwrap();
     let (mut energy, mut area) = (0.0, 0.0);
     for (f, face) in bent.faces.iter().enumerate() {
         if face.stencil.iter().all(|s| s.is_some()) {
@@ -155,6 +156,7 @@ fn roll_strip(lambda: f64) {
         &constraints,
         None,
         &StaticSettings { initial_steps: 8, ..Default::default() },
+        &vt_observe::Silent,
     )
     .unwrap();
     let kappa = 2.0 * PI * lambda / l;
@@ -205,6 +207,7 @@ fn disc_deflection(rings: usize, thickness: f64, p_mmhg: f64, material: LeeSacks
         &constraints,
         Some(&guess),
         &StaticSettings { initial_steps: 4, ..Default::default() },
+        &vt_observe::Silent,
     )
     .unwrap();
     let w0 = -sol.positions[0].z;
@@ -258,6 +261,7 @@ fn neo_hookean_balloon_follows_the_analytical_curve() {
             &constraints,
             None,
             &StaticSettings { initial_steps: 5, ..Default::default() },
+            &vt_observe::Silent,
         )
         .unwrap();
         let radii: Vec<f64> = sol.positions.iter().map(|x| x.norm() / r).collect();
@@ -326,9 +330,15 @@ fn scordelis_lo(n: usize) -> f64 {
         }
     }
     let loads = Loads { pressure: 0.0, nodal_forces: nodal };
-    let sol =
-        solve_static(&model, &loads, &constraints, None, &StaticSettings { initial_steps: 1, ..Default::default() })
-            .unwrap();
+    let sol = solve_static(
+        &model,
+        &loads,
+        &constraints,
+        None,
+        &StaticSettings { initial_steps: 1, ..Default::default() },
+        &vt_observe::Silent,
+    )
+    .unwrap();
     let corner =
         mesh.vertices.iter().position(|p| (p.x - r * half_angle.sin()).abs() < 1e-9 && p.y.abs() < 1e-9).unwrap();
     -(sol.positions[corner].z - mesh.vertices[corner].z) / LINEAR_SCALE
@@ -365,8 +375,15 @@ fn simply_supported_plate_matches_navier() {
         let constraints = Constraints { fixed, displacement: Box::new(|_, _| Vector3::zeros()) };
         let q = 1e-6;
         let settings = StaticSettings { initial_steps: 1, absolute_residual: 1e-9, ..Default::default() };
-        let sol =
-            solve_static(&model, &Loads { pressure: q, ..Default::default() }, &constraints, None, &settings).unwrap();
+        let sol = solve_static(
+            &model,
+            &Loads { pressure: q, ..Default::default() },
+            &constraints,
+            None,
+            &settings,
+            &vt_observe::Silent,
+        )
+        .unwrap();
         let c = mesh.vertices.iter().position(|p| (p.x - 0.5).abs() < 1e-9 && (p.y - 0.5).abs() < 1e-9).unwrap();
         w.push(-sol.positions[c].z);
     }
@@ -433,7 +450,15 @@ fn linear_disc(rings: usize, annulus: crate::AnnulusSupport, q: f64) -> f64 {
     let model = ShellModel::new(&mesh, settings).unwrap();
     let constraints = Constraints::attached_ramped(&model, vec![Vector3::zeros(); mesh.vertices.len()]).unwrap();
     let st = StaticSettings { initial_steps: 1, absolute_residual: 1e-14, ..Default::default() };
-    let sol = solve_static(&model, &Loads { pressure: q, ..Default::default() }, &constraints, None, &st).unwrap();
+    let sol = solve_static(
+        &model,
+        &Loads { pressure: q, ..Default::default() },
+        &constraints,
+        None,
+        &st,
+        &vt_observe::Silent,
+    )
+    .unwrap();
     -sol.positions[0].z
 }
 

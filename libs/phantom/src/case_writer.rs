@@ -18,9 +18,9 @@ use crate::imaging::{render_ct, render_tee, CtParams, ImagingError, TeeParams};
 use crate::leaflet::ValveState;
 use crate::params::{Age, ValveType};
 use crate::phantom::{Phantom, PhantomError, PhantomSpec};
-use crate::preview::{preview_image, stack_vertically, upscale, write_png};
 use crate::state_anatomy::StateAnatomy;
 use crate::truth::StrainTruth;
+use vt_figure::{preview_image, stack_vertically, upscale, write_png, FigureError};
 
 /// Image grid size: `Small` (about 64³, for tests) or `Full` (realistic).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -104,7 +104,7 @@ pub enum CaseWriteError {
     )]
     EmptyLabel { state: &'static str, name: String, label: u16 },
     #[error("preview: {0}")]
-    Preview(ImagingError),
+    Preview(FigureError),
 }
 
 /// What was written, for the CLI's summary.

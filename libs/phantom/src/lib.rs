@@ -3,7 +3,6 @@
 pub mod anatomy;
 pub mod case_writer;
 pub mod imaging;
-pub mod preview;
 // Valve geometry, motion and ground truth (PHANTOM §2).
 pub mod bezier;
 pub mod cusp;

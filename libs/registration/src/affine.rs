@@ -3,6 +3,8 @@
 //! the physical-space parameters. The moving image keeps its own pyramid (it is not
 //! resampled to the fixed grid); the transform is carried between levels as the RAS matrix.
 
+use std::sync::Mutex;
+
 use nalgebra::{Matrix3, Matrix4, Point3, Vector3};
 use rayon::prelude::*;
 use vt_observe::{Observer, Stage};
@@ -11,7 +13,8 @@ use vt_volume::{Geometry, GrayVolume};
 
 use crate::grid::{ordered_sum, sample_with_gradient, Image};
 use crate::lbfgs::{minimize, LbfgsSettings};
-use crate::metric::evaluate;
+use crate::metric::{evaluate_into, MetricKind, MetricScratch};
+use crate::mutual_info::{evaluate_mi, jitter, quantile_bins, BinnedMoving};
 use crate::pyramid::{downsample, downsample_mask, pyramid_factors};
 use crate::rigid::AffineModel;
 use crate::{AffineInit, AffineParams, Metric, RegistrationError};
@@ -23,7 +26,8 @@ pub struct LevelReport {
     pub factor: usize,
     /// Metric evaluations (affine) or iterations (deformable) actually run.
     pub iterations: usize,
-    /// Cost at the end of the level (lower is better; NCC: −mean signed squared correlation).
+    /// Cost at the end of the level (lower is better; NCC: −mean signed squared correlation;
+    /// MI / NMI: −MI / −NMI).
     pub final_cost: f64,
     /// The convergence criterion ended the level before its iteration count.
     pub converged_early: bool,
@@ -62,6 +66,27 @@ struct AffineLevel<'a> {
     moving_geometry: &'a Geometry,
     mask: Option<&'a [f64]>,
     metric: &'a Metric,
+    /// MI / NMI: the binned fixed and moving images (`level_bins`).
+    bins: Option<(&'a [u8], &'a [u8])>,
+    /// Buffers reused by every evaluation of the level.
+    scratch: Mutex<SampleScratch>,
+}
+
+/// Per-level buffers of the sample metrics (SSD, NCC).
+#[derive(Debug, Default)]
+pub(crate) struct SampleScratch {
+    metric: MetricScratch,
+    m: Vec<f64>,
+    gradients: Vec<Vector3<f64>>,
+    dcost_dm: Vec<f64>,
+}
+
+/// Greedy's MI binning of a level's fixed and moving images (`None` for SSD / NCC).
+pub(crate) fn level_bins(metric: &Metric, fixed: &Image, moving: &Image) -> Option<(Vec<u8>, Vec<u8>)> {
+    match metric.kind() {
+        MetricKind::Histogram(_) => Some((quantile_bins(&fixed.data), quantile_bins(&moving.data))),
+        MetricKind::Samples(_) => None,
+    }
 }
 
 impl AffineLevel<'_> {
@@ -79,26 +104,58 @@ impl AffineLevel<'_> {
         let q_lin = lm_inv * a * lf;
         let q_off = lm_inv * (a * of + b - mg.origin);
         let dims = self.fixed.dims;
-        let samples: Vec<(f64, Vector3<f64>)> = (0..self.fixed.data.len())
-            .into_par_iter()
-            .with_min_len(256)
-            .map(|n| {
-                let [i, j, k] = crate::grid::ijk(dims, n);
-                let y = q_lin * Vector3::new(i as f64, j as f64, k as f64) + q_off;
-                sample_with_gradient(self.moving, &y)
-            })
-            .collect();
-        let m: Vec<f64> = samples.par_iter().map(|s| s.0).collect();
-        let e = evaluate(self.metric, dims, &self.fixed.data, &m, self.mask);
+        // Fixed sample point of voxel n (voxel units): jittered for MI (see `jitter`).
+        let histogram = matches!(self.metric.kind(), MetricKind::Histogram(_));
+        let fixed_point = |n: usize| {
+            let [i, j, k] = crate::grid::ijk(dims, n);
+            let x = Vector3::new(i as f64, j as f64, k as f64);
+            if histogram {
+                x + jitter(n)
+            } else {
+                x
+            }
+        };
+        let position = |n: usize| q_lin * fixed_point(n) + q_off;
+        // ∂C/∂y per fixed voxel (moving voxel units).
+        let (cost, dcost_dy): (f64, Vec<Vector3<f64>>) = match (self.metric.kind(), self.bins) {
+            (MetricKind::Histogram(flavor), bins) => {
+                // The level binned its images (`level_bins`); bin here otherwise.
+                let binned_now;
+                let (fixed_bins, moving_bins) = match bins {
+                    Some(b) => b,
+                    None => {
+                        binned_now = (quantile_bins(&self.fixed.data), quantile_bins(&self.moving.data));
+                        (binned_now.0.as_slice(), binned_now.1.as_slice())
+                    }
+                };
+                let moving = BinnedMoving { dims: self.moving.dims, bins: moving_bins };
+                let e = evaluate_mi(flavor, fixed_bins, &moving, position, self.mask);
+                (e.cost, e.gradient)
+            }
+            (MetricKind::Samples(metric), _) => {
+                let mut guard = self.scratch.lock().unwrap_or_else(|p| p.into_inner());
+                let SampleScratch { metric: scratch, m, gradients, dcost_dm } = &mut *guard;
+                let len = self.fixed.data.len();
+                m.resize(len, 0.0);
+                gradients.resize(len, Vector3::zeros());
+                m.par_iter_mut()
+                    .zip(gradients.par_iter_mut())
+                    .enumerate()
+                    .with_min_len(256)
+                    .for_each(|(n, (v, g))| (*v, *g) = sample_with_gradient(self.moving, &position(n)));
+                let cost = evaluate_into(&metric, dims, &self.fixed.data, m, self.mask, scratch, dcost_dm);
+                let g = gradients.par_iter().zip(dcost_dm.par_iter()).map(|(s, d)| s * *d).collect();
+                (cost, g)
+            }
+        };
         let lm_inv_t = lm_inv.transpose();
-        let sums = ordered_sum::<12>(m.len(), |n| {
-            let w = e.dcost_dm[n];
-            if w == 0.0 {
+        let sums = ordered_sum::<12>(dcost_dy.len(), |n| {
+            let d = dcost_dy[n];
+            if d == Vector3::zeros() {
                 return [0.0; 12];
             }
-            let [i, j, k] = crate::grid::ijk(dims, n);
-            let x = lf * Vector3::new(i as f64, j as f64, k as f64) + of - c;
-            let g = lm_inv_t * samples[n].1 * w;
+            let x = lf * fixed_point(n) + of - c;
+            let g = lm_inv_t * d;
             let mut out = [0.0; 12];
             for r in 0..3 {
                 for col in 0..3 {
@@ -108,7 +165,7 @@ impl AffineLevel<'_> {
             }
             out
         });
-        (e.cost, Matrix3::from_row_slice(&sums[0..9]), Vector3::new(sums[9], sums[10], sums[11]))
+        (cost, Matrix3::from_row_slice(&sums[0..9]), Vector3::new(sums[9], sums[10], sums[11]))
     }
 }
 
@@ -128,7 +185,8 @@ fn check_mask(mask: &GrayVolume, fixed: &Geometry) -> Result<(), RegistrationErr
 /// Registers `moving` to `fixed` with an affine / similarity / rigid transform.
 /// `fixed_mask` (same grid as `fixed`, voxels ≥ 0.5 count) restricts the metric.
 /// Reports per evaluation the cost as `Value { name: "cost level L", .. }` and each level
-/// start as `Value { name: "level", iteration: L, value: factor }` in stage "affine".
+/// start as `Value { name: "level", iteration: L, value: factor }` and a note in stage
+/// "affine"; within a level, stage "affine level" counts the evaluations.
 pub fn register_affine(
     fixed: &GrayVolume,
     moving: &GrayVolume,
@@ -152,6 +210,7 @@ pub fn register_affine(
         let fixed_img = Image::from_f32(f_level.geometry().dims, f_level.data());
         let moving_img = Image::from_f32(m_level.geometry().dims, m_level.data());
         let mask_data: Option<Vec<f64>> = mask_level.map(|m| m.data().iter().map(|&v| v as f64).collect());
+        let bins = level_bins(&params.metric, &fixed_img, &moving_img);
         let problem = AffineLevel {
             fixed: &fixed_img,
             fixed_geometry: f_level.geometry(),
@@ -159,15 +218,20 @@ pub fn register_affine(
             moving_geometry: m_level.geometry(),
             mask: mask_data.as_deref(),
             metric: &params.metric,
+            bins: bins.as_ref().map(|(f, m)| (f.as_slice(), m.as_slice())),
+            scratch: Mutex::default(),
         };
         let model = level_model(params, &current, f_level.geometry());
         let cost_name = format!("cost level {l}");
+        stage.note(&level_note(l, factors.len(), factor, f_level.geometry().dims, max_evaluations, "evaluations"));
+        let level_stage = Stage::start(observer, "affine level", max_evaluations as u64);
         let mut evaluations = 0u64;
         let mut objective = |p: &[f64]| -> (f64, Vec<f64>) {
             let (a, b) = model.matrix(p);
             let (cost, g_a, g_t) = problem.cost_and_gradient(&a, &b, &model.c);
             stage.value(&cost_name, evaluations, cost);
             evaluations += 1;
+            level_stage.progress(evaluations);
             (cost, model.chain(p, &g_a, &g_t))
         };
         let settings = LbfgsSettings {
@@ -192,6 +256,18 @@ pub fn register_affine(
         stage.progress(l as u64 + 1);
     }
     Ok(AffineResult { transform: Affine { matrix: current }, levels })
+}
+
+/// The line shown at the start of a pyramid level: which level, its grid, its budget.
+pub(crate) fn level_note(
+    l: usize,
+    levels: usize,
+    factor: usize,
+    dims: [usize; 3],
+    budget: usize,
+    unit: &str,
+) -> String {
+    format!("level {}/{levels} (factor {factor}, {}x{}x{} voxels): {budget} {unit}", l + 1, dims[0], dims[1], dims[2])
 }
 
 /// The parameterisation about the current matrix, scaled for the level grid.

@@ -35,9 +35,14 @@ fn parameter_gradient_matches_finite_differences() {
     let (fixed, moving) = pair(&truth, [20, 18, 22], [22, 20, 20]);
     let f = Image::from_f32(fixed.geometry().dims, fixed.data());
     let m = Image::from_f32(moving.geometry().dims, moving.data());
-    for (metric, dof) in
-        [(Metric::Ssd, Dof::Affine12), (Metric::Ncc { radius: [2; 3] }, Dof::Affine12), (Metric::Ssd, Dof::Similarity7)]
-    {
+    for (metric, dof) in [
+        (Metric::Ssd, Dof::Affine12),
+        (Metric::Ncc { radius: [2; 3] }, Dof::Affine12),
+        (Metric::Ssd, Dof::Similarity7),
+        (Metric::Mi, Dof::Affine12),
+        (Metric::Nmi, Dof::Rigid6),
+    ] {
+        let bins = level_bins(&metric, &f, &m);
         let problem = AffineLevel {
             fixed: &f,
             fixed_geometry: fixed.geometry(),
@@ -45,6 +50,8 @@ fn parameter_gradient_matches_finite_differences() {
             moving_geometry: moving.geometry(),
             mask: None,
             metric: &metric,
+            bins: bins.as_ref().map(|(a, b)| (a.as_slice(), b.as_slice())),
+            scratch: Mutex::default(),
         };
         let params = AffineParams { dof, ..Default::default() };
         let model = level_model(&params, &Matrix4::identity(), fixed.geometry());
@@ -126,4 +133,42 @@ fn same_matrix_bits_with_one_and_two_threads() {
     let (a, b) = (pool(1).install(run), pool(2).install(run));
     assert_eq!(a.iter().map(|v| v.to_bits()).collect::<Vec<_>>(), b.iter().map(|v| v.to_bits()).collect::<Vec<_>>());
     assert!((a - Matrix4::identity()).abs().max() > 0.01, "nothing moved");
+}
+
+/// The moving image's intensities are a non-monotonic function of the fixed image's
+/// (`cos(2.2 v)`: bright becomes dark and back): only a statistical dependence is left.
+fn remapped_pair(truth: &Matrix4<f64>, fixed_dims: [usize; 3], moving_dims: [usize; 3]) -> (GrayVolume, GrayVolume) {
+    let fixed = sample_image(&centred_grid(fixed_dims, [1.0, 1.2, 0.8]), |p| blobs(p, EXTENT));
+    let inv = truth.try_inverse().unwrap();
+    let moving = sample_image(&centred_grid(moving_dims, [1.1, 1.0, 0.9]), |p| {
+        100.0 * (2.2 * blobs(&inv.transform_point(p), EXTENT)).cos()
+    });
+    (fixed, moving)
+}
+
+#[test]
+fn mutual_information_recovers_an_affine_under_a_non_monotonic_intensity_map() {
+    let shear = Matrix3::new(1.04, 0.02, 0.0, 0.0, 0.97, -0.015, 0.01, 0.0, 1.02);
+    let a = rotation(&Vector3::new(0.06, -0.04, 0.08)) * shear;
+    let truth = affine_from(a, Vector3::new(2.0, -1.5, 1.0));
+    let (fixed, moving) = remapped_pair(&truth, [48, 48, 48], [52, 64, 50]);
+    // NMI's landscape is flatter near the optimum: it needs more full-resolution evaluations.
+    let nmi_iterations = vec![100, 100, 50];
+    for (metric, iterations) in [(Metric::Mi, vec![100, 50, 10]), (Metric::Nmi, nmi_iterations)] {
+        let params = AffineParams { metric, iterations, ..Default::default() };
+        let result = register_affine(&fixed, &moving, None, &params, &Silent).unwrap();
+        let (lin, t) = errors(&result.transform.matrix, &truth);
+        assert!(lin < 0.005, "{metric:?}: matrix error {lin}");
+        assert!(t < 0.1, "{metric:?}: translation error {t} mm");
+        let final_cost = result.levels[2].final_cost;
+        assert!(final_cost < if metric == Metric::Mi { -1.0 } else { -1.1 }, "{metric:?}: cost {final_cost}");
+    }
+    // The same pair defeats the intensity-based metrics (NCC's signed correlation flips sign
+    // with the map's slope, SSD compares intensities directly).
+    for metric in [Metric::Ncc { radius: [2; 3] }, Metric::Ssd] {
+        let params = AffineParams { metric, ..Default::default() };
+        let result = register_affine(&fixed, &moving, None, &params, &Silent).unwrap();
+        let (lin, t) = errors(&result.transform.matrix, &truth);
+        assert!(lin > 0.05 && t > 1.0, "{metric:?} unexpectedly succeeded: {lin}, {t} mm");
+    }
 }

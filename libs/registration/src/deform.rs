@@ -9,11 +9,13 @@ use vt_observe::{Observer, Stage};
 use vt_transform::{Affine, DisplacementField};
 use vt_volume::{Geometry, GrayVolume, GRID_TOLERANCE_MM};
 
-use crate::grid::{compose, ijk, max_norm, sample_field, sample_with_gradient, smooth_field, Field, Image};
-use crate::metric::evaluate;
+use crate::affine::{level_bins, level_note};
+use crate::grid::{compose_into, ijk, max_norm, sample_field, sample_with_gradient, smooth_field_into, Field, Image};
+use crate::metric::{evaluate_into, MetricKind, MetricScratch};
+use crate::mutual_info::{evaluate_mi, quantile_bins, BinnedMoving};
 use crate::pyramid::{downsample, downsample_mask, pyramid_factors};
-use crate::svf::{exp_root, lie_bracket};
-use crate::{DeformableMode, DeformableParams, LevelReport, RegistrationError};
+use crate::svf::{exp_root, exp_root_into, lie_bracket_update};
+use crate::{DeformableMode, DeformableParams, LevelReport, Metric, RegistrationError};
 
 /// The images of a deformable registration. Masks: voxels ≥ 0.5 count.
 #[derive(Debug, Clone, Copy)]
@@ -47,6 +49,8 @@ struct DeformLevel {
     moving: Image,
     fixed_mask: Option<Vec<f64>>,
     moving_mask: Option<Image>,
+    /// MI / NMI: the binned fixed and moving level images.
+    bins: Option<(Vec<u8>, Vec<u8>)>,
 }
 
 /// Resamples `moving` onto the fixed grid through `affine` (trilinear, 0 outside).
@@ -81,6 +85,7 @@ fn build_level(
     moving_fixed: &GrayVolume,
     moving_mask_fixed: Option<&GrayVolume>,
     factor: usize,
+    metric: &Metric,
 ) -> Result<DeformLevel, RegistrationError> {
     let f = downsample(inputs.fixed, factor)?;
     let m = downsample(moving_fixed, factor)?;
@@ -97,13 +102,9 @@ fn build_level(
             detail: format!(" at pyramid factor {factor}"),
         });
     }
-    Ok(DeformLevel {
-        fixed: Image::from_f32(geometry.dims, f.data()),
-        moving: Image::from_f32(geometry.dims, m.data()),
-        geometry,
-        fixed_mask,
-        moving_mask,
-    })
+    let (fixed, moving) = (Image::from_f32(geometry.dims, f.data()), Image::from_f32(geometry.dims, m.data()));
+    let bins = level_bins(metric, &fixed, &moving);
+    Ok(DeformLevel { fixed, moving, geometry, fixed_mask, moving_mask, bins })
 }
 
 /// Moves a voxel-unit field from grid `from` to grid `to` (trilinear in physical space,
@@ -127,15 +128,80 @@ fn to_physical(u: &[Vector3<f64>], g: &Geometry) -> Result<DisplacementField, Re
     Ok(DisplacementField::from_vec(g.clone(), u.par_iter().map(|v| lin * v).collect())?)
 }
 
-/// Per-iteration work: cost, and the descent force at every voxel (voxel units). The
-/// sampled gradients are stored in the force buffer and scaled in place by the metric's
-/// derivative, so the pass needs no per-voxel tuple image.
-fn cost_and_force(level: &DeformLevel, phi: &[Vector3<f64>], params: &DeformableParams) -> (f64, Field) {
+/// The 0/1 weight of every fixed voxel: inside the fixed mask and mapped inside the moving
+/// mask (`None` without masks).
+fn voxel_weights(level: &DeformLevel, phi: &[Vector3<f64>]) -> Option<Vec<f64>> {
+    if level.fixed_mask.is_none() && level.moving_mask.is_none() {
+        return None;
+    }
     let dims = level.geometry.dims;
-    let masked = level.fixed_mask.is_some() || level.moving_mask.is_some();
-    let mut m = vec![0.0; phi.len()];
-    let mut force = vec![Vector3::zeros(); phi.len()];
-    let mut mask = if masked { vec![0.0; phi.len()] } else { Vec::new() };
+    let mut mask = vec![0.0; phi.len()];
+    mask.par_chunks_mut(dims[0]).enumerate().for_each(|(r, w_row)| {
+        let (j, k) = ((r % dims[1]) as f64, (r / dims[1]) as f64);
+        for (i, w) in w_row.iter_mut().enumerate() {
+            let n = r * dims[0] + i;
+            let p = Vector3::new(i as f64, j, k) + phi[n];
+            let inside_moving_mask =
+                level
+                    .moving_mask
+                    .as_ref()
+                    .map_or(1.0, |mm| if sample_with_gradient(mm, &p).0 >= 0.5 { 1.0 } else { 0.0 });
+            *w = level.fixed_mask.as_ref().map_or(1.0, |f| f[n]) * inside_moving_mask;
+        }
+    });
+    Some(mask)
+}
+
+/// Buffers of one level's iterations, allocated once per level: a fresh full-size buffer per
+/// step would be mapped and page-faulted in again at every iteration (a quarter of the run
+/// time at full size, all of it in the kernel).
+#[derive(Debug, Default)]
+struct Scratch {
+    metric: MetricScratch,
+    /// Moving samples and the metric's derivative per sample.
+    m: Vec<f64>,
+    dcost_dm: Vec<f64>,
+    /// The descent force, then (smoothed, scaled) the update v.
+    force: Field,
+    update: Field,
+    /// The unsmoothed new field u1; before that, the second buffer of the squarings.
+    next: Field,
+    /// exp(root).
+    exp: Field,
+}
+
+/// Per-iteration work: the cost, and the descent force at every voxel (voxel units) into
+/// `scratch.force`. The sampled gradients are stored in the force buffer and scaled in place
+/// by the metric's derivative, so the pass needs no per-voxel tuple image.
+fn cost_and_force(level: &DeformLevel, phi: &[Vector3<f64>], params: &DeformableParams, scratch: &mut Scratch) -> f64 {
+    let dims = level.geometry.dims;
+    let mask = voxel_weights(level, phi);
+    let metric = match (params.metric.kind(), &level.bins) {
+        (MetricKind::Samples(metric), _) => metric,
+        (MetricKind::Histogram(flavor), bins) => {
+            // The level binned its images at construction (`level_bins`); bin here otherwise.
+            let binned_now;
+            let (fixed_bins, moving_bins) = match bins {
+                Some(b) => b,
+                None => {
+                    binned_now = (quantile_bins(&level.fixed.data), quantile_bins(&level.moving.data));
+                    &binned_now
+                }
+            };
+            let moving = BinnedMoving { dims, bins: moving_bins };
+            let position = |n: usize| {
+                let [i, j, k] = ijk(dims, n);
+                Vector3::new(i as f64, j as f64, k as f64) + phi[n]
+            };
+            let mut e = evaluate_mi(flavor, fixed_bins, &moving, position, mask.as_deref());
+            e.gradient.par_iter_mut().for_each(|g| *g = -*g);
+            scratch.force = e.gradient;
+            return e.cost;
+        }
+    };
+    let Scratch { metric: metric_scratch, m, dcost_dm, force, .. } = scratch;
+    m.resize(phi.len(), 0.0);
+    force.resize(phi.len(), Vector3::zeros());
     let row = dims[0];
     m.par_chunks_mut(row).zip(force.par_chunks_mut(row)).enumerate().for_each(|(r, (m_row, g_row))| {
         let (j, k) = ((r % dims[1]) as f64, (r / dims[1]) as f64);
@@ -144,26 +210,9 @@ fn cost_and_force(level: &DeformLevel, phi: &[Vector3<f64>], params: &Deformable
             (*mv, *g) = sample_with_gradient(&level.moving, &(Vector3::new(i as f64, j, k) + d));
         }
     });
-    if masked {
-        mask.par_chunks_mut(row).enumerate().for_each(|(r, w_row)| {
-            for (i, w) in w_row.iter_mut().enumerate() {
-                let n = r * row + i;
-                let [i, j, k] = ijk(dims, n);
-                let p = Vector3::new(i as f64, j as f64, k as f64) + phi[n];
-                let inside_moving_mask = level.moving_mask.as_ref().map_or(1.0, |mm| {
-                    if sample_with_gradient(mm, &p).0 >= 0.5 {
-                        1.0
-                    } else {
-                        0.0
-                    }
-                });
-                *w = level.fixed_mask.as_ref().map_or(1.0, |f| f[n]) * inside_moving_mask;
-            }
-        });
-    }
-    let e = evaluate(&params.metric, dims, &level.fixed.data, &m, masked.then_some(mask.as_slice()));
-    force.par_iter_mut().zip(e.dcost_dm.par_iter()).for_each(|(g, d)| *g *= -d);
-    (e.cost, force)
+    let cost = evaluate_into(&metric, dims, &level.fixed.data, m, mask.as_deref(), metric_scratch, dcost_dm);
+    force.par_iter_mut().zip(dcost_dm.par_iter()).for_each(|(g, d)| *g *= -d);
+    cost
 }
 
 /// True when the convergence criterion says the level is done after these costs.
@@ -176,18 +225,22 @@ fn converged(params: &DeformableParams, costs: &[f64]) -> bool {
     costs[costs.len() - 1 - c.window] - last < c.tolerance * last.abs().max(1e-12)
 }
 
-/// One iteration's update of the stored field `u` (greedy: the displacement, SV: the root).
+/// One iteration's update of the stored field `u` (greedy: the displacement, SV: the root)
+/// from the force in `scratch.force`, in place.
 fn update(
-    u: &[Vector3<f64>],
-    force: &[Vector3<f64>],
+    u: &mut Field,
     level: &DeformLevel,
     params: &DeformableParams,
     sigmas: ([f64; 3], [f64; 3]),
     epsilon: f64,
-) -> Field {
+    scratch: &mut Scratch,
+) {
     let dims = level.geometry.dims;
-    let mut v = smooth_field(force, &level.geometry, sigmas.0);
-    let max = max_norm(&v);
+    let Scratch { force, update: v, next, metric, .. } = scratch;
+    // The metric's flat buffer is free until the next evaluation.
+    let planar = metric.buffer();
+    smooth_field_into(force, &level.geometry, sigmas.0, planar, v);
+    let max = max_norm(v);
     if max > 0.0 {
         let mut scale = epsilon / max;
         if params.mode != DeformableMode::Greedy {
@@ -195,20 +248,24 @@ fn update(
         }
         v.par_iter_mut().for_each(|x| *x *= scale);
     }
-    let u1: Field = match params.mode {
-        DeformableMode::Greedy => compose(u, &v, dims),
-        DeformableMode::Svf => u.par_iter().zip(v.par_iter()).map(|(a, b)| a + b).collect(),
-        DeformableMode::SvfLieBracket => {
-            let br = lie_bracket(u, &v, dims);
-            (0..u.len()).into_par_iter().map(|n| u[n] + v[n] + br[n] * 0.5).collect()
+    match params.mode {
+        DeformableMode::Greedy => {
+            next.resize(u.len(), Vector3::zeros());
+            compose_into(u, v, dims, next);
         }
-    };
-    smooth_field(&u1, &level.geometry, sigmas.1)
+        DeformableMode::Svf => {
+            next.resize(u.len(), Vector3::zeros());
+            next.par_iter_mut().zip(u.par_iter().zip(v.par_iter())).for_each(|(o, (a, b))| *o = a + b);
+        }
+        DeformableMode::SvfLieBracket => lie_bracket_update(u, v, dims, next),
+    }
+    smooth_field_into(next, &level.geometry, sigmas.1, planar, u);
 }
 
 /// Registers `inputs.moving` to `inputs.fixed` (deformable), reporting in stage
-/// "deformable": `Value { name: "level", iteration: L, value: factor }` at each level
-/// start and `Value { name: "cost level L", iteration, value }` every iteration.
+/// "deformable": `Value { name: "level", iteration: L, value: factor }` and a note at each
+/// level start and `Value { name: "cost level L", iteration, value }` every iteration;
+/// within a level, stage "deformable level" counts the iterations.
 pub fn register_deformable(
     inputs: &DeformableInputs,
     params: &DeformableParams,
@@ -236,31 +293,36 @@ pub fn register_deformable(
         pyramid_factors(params.iterations.len()).iter().zip(&params.iterations).enumerate()
     {
         stage.value("level", l as u64, factor as f64);
-        let level = build_level(inputs, &moving_fixed, moving_mask_fixed.as_ref(), factor)?;
+        let level = build_level(inputs, &moving_fixed, moving_mask_fixed.as_ref(), factor, &params.metric)?;
         u = match &previous {
             None => vec![Vector3::zeros(); level.geometry.len()],
             Some(prev) => transfer_field(&u, prev, &level.geometry),
         };
         let cost_name = format!("cost level {l}");
+        let levels_total = params.iterations.len();
+        stage.note(&level_note(l, levels_total, factor, level.geometry.dims, iterations, "iterations"));
+        let level_stage = Stage::start(observer, "deformable level", iterations as u64);
         let mut costs = Vec::with_capacity(iterations);
         let mut converged_early = false;
+        let mut scratch = Scratch::default();
         for it in 0..iterations {
-            let exp;
-            let phi = match params.mode {
-                DeformableMode::Greedy => &u,
-                _ => {
-                    exp = exp_root(&u, level.geometry.dims, params.exp_steps);
-                    &exp
-                }
+            let cost = if params.mode == DeformableMode::Greedy {
+                cost_and_force(&level, &u, params, &mut scratch)
+            } else {
+                let mut exp = std::mem::take(&mut scratch.exp);
+                exp_root_into(&u, level.geometry.dims, params.exp_steps, &mut exp, &mut scratch.next);
+                let cost = cost_and_force(&level, &exp, params, &mut scratch);
+                scratch.exp = exp;
+                cost
             };
-            let (cost, force) = cost_and_force(&level, phi, params);
             stage.value(&cost_name, it as u64, cost);
+            level_stage.progress(it as u64 + 1);
             costs.push(cost);
             if converged(params, &costs) {
                 converged_early = true;
                 break;
             }
-            u = update(&u, &force, &level, params, sigmas, params.epsilon_at(l));
+            update(&mut u, &level, params, sigmas, params.epsilon_at(l), &mut scratch);
         }
         levels.push(LevelReport {
             factor,

@@ -190,12 +190,39 @@ fn moving_mask_removes_the_cost_and_force_of_voxels_mapped_outside_it() {
         moving: Image { dims, data: moving.clone() },
         fixed_mask: None,
         moving_mask: Some(Image { dims, data: (0..n).map(|m| if keep(m) { 1.0 } else { 0.0 }).collect() }),
+        bins: None,
     };
     let params = DeformableParams { metric: Metric::Ssd, ..Default::default() };
-    let (cost, force) = cost_and_force(&level, &vec![Vector3::zeros(); n], &params);
+    let mut scratch = Scratch::default();
+    let cost = cost_and_force(&level, &vec![Vector3::zeros(); n], &params, &mut scratch);
+    let force = &scratch.force;
     let kept: Vec<usize> = (0..n).filter(|&m| keep(m)).collect();
     let want = kept.iter().map(|&m| (fixed[m] - moving[m]).powi(2)).sum::<f64>() / kept.len() as f64;
     assert!((cost - want).abs() < 1e-12, "{cost} vs {want}");
     assert!((0..n).filter(|&m| !keep(m)).all(|m| force[m] == Vector3::zeros()));
     assert!(kept.iter().any(|&m| force[m].norm() > 0.0));
+}
+
+#[test]
+fn mutual_information_recovers_the_warp_under_a_non_monotonic_intensity_map() {
+    let (fixed, moving) = warped_pair([48, 48, 48], [1.0; 3], 2.5);
+    // Moving intensities: a non-monotonic map of the fixed ones (bright ↔ dark and back).
+    let moving = moving.map(|&v| (100.0 * (2.2 * v as f64).cos()) as f32);
+    let before = mean_error_identity(fixed.geometry(), 2.5);
+    // The velocity modes take half the greedy mode's step (the 1/2^(N+1) scaling of the root
+    // update); the global MI force needs the larger step (-e 2) to converge in 100x50x10.
+    for (metric, mode, epsilon) in [
+        (Metric::Mi, DeformableMode::Greedy, 1.0),
+        (Metric::Nmi, DeformableMode::Greedy, 1.0),
+        (Metric::Mi, DeformableMode::SvfLieBracket, 2.0),
+    ] {
+        let params = DeformableParams { metric, mode, epsilon: vec![epsilon], ..Default::default() };
+        let r = register_deformable(&inputs(&fixed, &moving), &params, &Silent).unwrap();
+        let after = mean_error_voxels(&r.warp, 2.5);
+        assert!(after < 0.6, "{metric:?} {mode:?}: mean error {after} voxels (from {before})");
+    }
+    // NCC's signed local correlation follows the map's slope and is led astray.
+    let params = DeformableParams { mode: DeformableMode::Greedy, ..Default::default() };
+    let ncc = mean_error_voxels(&register_deformable(&inputs(&fixed, &moving), &params, &Silent).unwrap().warp, 2.5);
+    assert!(ncc > before, "NCC: mean error {ncc} voxels (from {before})");
 }

@@ -166,23 +166,23 @@ fn sum_rows(out: &mut [f64], rows: &[f64], lo: usize, hi: usize) {
     }
 }
 
-/// Box sums over the (2r+1)³ window centred at each voxel of `K` channels at once (the
-/// channel values `value(n)` are computed on the fly, so no per-channel input image is
-/// stored), truncated (zero-padded) at the border. Direct summation per axis (r is small:
-/// the NCC radius), terms added in window order, on flat contiguous rows so the loops
-/// vectorise; each output z-slice is computed by one task from the inputs only.
-pub(crate) fn box_sums<const K: usize>(
+/// The in-plane (x, then y) part of [`box_sums`] into `planar` (flat, `K` values per voxel,
+/// resized to the grid): each z-slice holds the (2r_x+1)(2r_y+1) window sums of that slice.
+/// The channel values `value(n)` are computed on the fly, so no per-channel input image is
+/// stored. Direct summation per axis (r is small: the NCC radius), terms added in window
+/// order, on flat contiguous rows so the loops vectorise; each z-slice is computed by one task.
+pub(crate) fn box_sums_xy_into<const K: usize>(
     dims: [usize; 3],
     r: [usize; 3],
     value: impl Fn(usize) -> [f64; K] + Sync,
-) -> Vec<[f64; K]> {
+    planar: &mut Vec<f64>,
+) {
     let [nx, ny, nz] = dims;
     let slice = nx * ny;
     let (line_len, rx) = (K * nx, r[0] as isize);
-    // In-plane (x, then y) sums, slice by slice.
-    let mut planar = vec![[0.0; K]; slice * nz];
+    planar.resize(K * slice * nz, 0.0);
     let scratch = || (vec![[0.0; K]; nx], vec![0.0; K * slice]);
-    planar.par_chunks_mut(slice).enumerate().for_each_init(scratch, |(line, rows), (k, out)| {
+    planar.par_chunks_mut(K * slice).enumerate().for_each_init(scratch, |(line, rows), (k, out)| {
         for (j, row) in rows.chunks_exact_mut(line_len).enumerate() {
             let base = nx * (j + ny * k);
             line.iter_mut().enumerate().for_each(|(i, v)| *v = value(base + i));
@@ -200,19 +200,34 @@ pub(crate) fn box_sums<const K: usize>(
                 }
             }
         }
-        let out = out.as_flattened_mut();
         for (j, o) in out.chunks_exact_mut(line_len).enumerate() {
             sum_rows(o, rows, j.saturating_sub(r[1]), (j + r[1]).min(ny - 1));
         }
     });
-    if r[2] == 0 {
-        return planar;
-    }
-    let mut out = vec![[0.0; K]; planar.len()];
-    let flat = planar.as_flattened();
-    out.par_chunks_mut(slice).enumerate().for_each(|(k, o)| {
-        sum_rows(o.as_flattened_mut(), flat, k.saturating_sub(r[2]), (k + r[2]).min(nz - 1));
-    });
+}
+
+/// The z part of [`box_sums`] for output slice `k`: the ascending sum of the in-plane sums
+/// (flat, as [`box_sums_xy_into`] leaves them) of slices k − r_z ..= k + r_z (truncated at
+/// the border) into `out` (one flat slice).
+pub(crate) fn box_sum_z_slice(planar: &[f64], dims: [usize; 3], rz: usize, k: usize, out: &mut [f64]) {
+    sum_rows(out, planar, k.saturating_sub(rz), (k + rz).min(dims[2] - 1));
+}
+
+/// Box sums over the (2r+1)³ window centred at each voxel of `K` channels at once,
+/// truncated (zero-padded) at the border: [`box_sums_xy_into`], then [`box_sum_z_slice`]
+/// per slice.
+#[cfg(test)]
+pub(crate) fn box_sums<const K: usize>(
+    dims: [usize; 3],
+    r: [usize; 3],
+    value: impl Fn(usize) -> [f64; K] + Sync,
+) -> Vec<[f64; K]> {
+    let mut planar = Vec::new();
+    box_sums_xy_into(dims, r, value, &mut planar);
+    let mut out = vec![[0.0; K]; planar.len() / K];
+    out.par_chunks_mut(dims[0] * dims[1])
+        .enumerate()
+        .for_each(|(k, o)| box_sum_z_slice(&planar, dims, r[2], k, o.as_flattened_mut()));
     out
 }
 
@@ -271,14 +286,29 @@ fn smooth_line_x(input: &[Vector3<f64>], out: &mut [f64], w: &[f64], padded: &mu
 
 /// Separable Gaussian smoothing of a voxel-unit field (σ in voxels per axis, replicated
 /// border), all three components in one pass on flat `[x, y, z, x, y, z, …]` rows; each
-/// output z-slice is one task's work. Full-size buffers: the in-plane result and the output;
-/// per-task scratch is reused across the slices of a task.
+/// output z-slice is one task's work.
+#[cfg(test)]
 pub(crate) fn smooth_field(field: &[Vector3<f64>], geometry: &Geometry, sigma_vox: [f64; 3]) -> Field {
+    let mut out = Vec::new();
+    smooth_field_into(field, geometry, sigma_vox, &mut Vec::new(), &mut out);
+    out
+}
+
+/// [`smooth_field`] into `out` (resized), with `planar` (the in-plane result, 3 values per
+/// voxel) as a buffer the caller keeps between calls; per-task scratch is reused across the
+/// slices of a task.
+pub(crate) fn smooth_field_into(
+    field: &[Vector3<f64>],
+    geometry: &Geometry,
+    sigma_vox: [f64; 3],
+    planar: &mut Vec<f64>,
+    out: &mut Field,
+) {
     let [nx, ny, nz] = geometry.dims;
     let (line, slice) = (3 * nx, 3 * nx * ny);
     let w: [Vec<f64>; 3] = [0, 1, 2].map(|a| half_kernel(sigma_vox[a], geometry.dims[a]));
     let pad = w[0].len().saturating_sub(1);
-    let mut planar = vec![0.0; 3 * field.len()];
+    planar.resize(3 * field.len(), 0.0);
     planar.par_chunks_mut(slice).zip(field.par_chunks(nx * ny)).for_each_init(
         || (vec![0.0; slice], vec![0.0; line + 6 * pad]),
         |(rows, padded), (plane, input)| {
@@ -297,7 +327,8 @@ pub(crate) fn smooth_field(field: &[Vector3<f64>], geometry: &Geometry, sigma_vo
             }
         },
     );
-    let mut out = vec![Vector3::zeros(); field.len()];
+    let planar = &*planar;
+    out.resize(field.len(), Vector3::zeros());
     out.par_chunks_mut(nx * ny).enumerate().for_each_init(
         || vec![0.0; slice],
         |buf, (k, o)| {
@@ -315,10 +346,10 @@ pub(crate) fn smooth_field(field: &[Vector3<f64>], geometry: &Geometry, sigma_vo
             }
         },
     );
-    out
 }
 
 /// `a ∘ (Id + b)` + `b`: the field of (Id + a) ∘ (Id + b), composing on the right.
+#[cfg(test)]
 pub(crate) fn compose(a: &[Vector3<f64>], b: &[Vector3<f64>], dims: [usize; 3]) -> Field {
     let mut out = vec![Vector3::zeros(); a.len()];
     compose_into(a, b, dims, &mut out);

@@ -1,13 +1,15 @@
 //! The registration engine: Greedy's affine and deformable methods (GREEDY_NOTES §1),
 //! in RAS millimetres, deterministic: no random numbers at all (no NCC noise, no affine
-//! jitter, no random search; Greedy seeds those from the clock) and the same bits for any
-//! thread count (reductions in fixed chunks summed in order).
+//! jitter, no random search; Greedy seeds those from the clock — the affine MI's sample
+//! jitter is a fixed hash of the voxel index) and the same bits for any thread count
+//! (reductions in fixed chunks summed in order).
 //!
 //! - [`register_affine`]: 12 / 7 / 6 degrees of freedom, L-BFGS with analytic gradients,
 //!   multi-resolution (`-n 100x50x10`: caps on metric evaluations per level).
 //! - [`register_deformable`]: Greedy's compositive scheme and the stationary velocity
 //!   field modes (with or without the Lie bracket), exact inverse in the velocity modes.
-//! - [`Metric`]: SSD and NCC (box-sum gradient).
+//! - [`Metric`]: SSD, NCC (box-sum gradient), MI and NMI (Greedy's quantile-binned
+//!   partial-volume histogram, exact gradient); all four in affine and deformable mode.
 //!
 //! Results are `vt_transform::Affine` (fixed RAS point → moving RAS point) and
 //! `vt_transform::DisplacementField` on the fixed grid: the full map fixed → moving is
@@ -18,6 +20,7 @@ mod deform;
 mod grid;
 mod lbfgs;
 mod metric;
+mod mutual_info;
 mod params;
 mod pyramid;
 mod rigid;

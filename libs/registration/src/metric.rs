@@ -8,7 +8,8 @@
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use crate::grid::{box_sums, ordered_sum};
+use crate::grid::{box_sum_z_slice, box_sums_xy_into, ordered_sum};
+use crate::mutual_info::Flavor;
 
 /// The similarity metric.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -19,24 +20,98 @@ pub enum Metric {
     /// Greedy's NCC (`-m NCC r x r x r`): mean over the mask of the signed squared local
     /// correlation in (2r+1)³ windows; the cost is its negative (−1 … 1).
     Ncc { radius: [usize; 3] },
+    /// Greedy's mutual information (`-m MI`): 128 quantile bins, partial-volume joint
+    /// histogram over the overlap; the cost is −MI (see `mutual_info`).
+    Mi,
+    /// Greedy's normalised mutual information (`-m NMI`, Studholme: (H(F) + H(M)) / H(F, M),
+    /// 1 … 2); the cost is −NMI.
+    Nmi,
+}
+
+/// A metric of the sampled moving intensities (the derivative is `dcost_dm · ∇M`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) enum SampleMetric {
+    Ssd,
+    Ncc { radius: [usize; 3] },
+}
+
+/// How a metric is evaluated: from moving samples, or from a partial-volume histogram of
+/// the sample positions.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) enum MetricKind {
+    Samples(SampleMetric),
+    Histogram(Flavor),
+}
+
+impl Metric {
+    pub(crate) fn kind(&self) -> MetricKind {
+        match *self {
+            Metric::Ssd => MetricKind::Samples(SampleMetric::Ssd),
+            Metric::Ncc { radius } => MetricKind::Samples(SampleMetric::Ncc { radius }),
+            Metric::Mi => MetricKind::Histogram(Flavor::Mutual),
+            Metric::Nmi => MetricKind::Histogram(Flavor::Normalized),
+        }
+    }
 }
 
 /// Variance regulariser of Greedy's NCC (`var + 1e-2`), avoids 0/0 in flat windows.
 const NCC_VARIANCE_EPSILON: f64 = 1e-2;
 
 /// A cost value and its derivative with respect to each moving sample.
+#[cfg(test)]
 #[derive(Debug, Clone)]
 pub(crate) struct MetricEval {
     pub cost: f64,
     pub dcost_dm: Vec<f64>,
 }
 
+/// Buffers of the NCC evaluation, kept between evaluations: reusing them avoids mapping and
+/// faulting in ~100 bytes per voxel of fresh memory at every iteration.
+#[derive(Debug, Default)]
+pub(crate) struct MetricScratch {
+    /// Flat in-plane box sums: first of [f, m, f², m², fm], then of the coefficients. Free
+    /// between evaluations: the deformable field smoothing borrows it (`buffer`).
+    sums: Vec<f64>,
+    /// Per window: the three adjoint coefficients.
+    coefficients: Vec<[f64; 3]>,
+}
+
+impl MetricScratch {
+    /// The flat buffer, for other work between evaluations (its contents are not kept).
+    pub(crate) fn buffer(&mut self) -> &mut Vec<f64> {
+        &mut self.sums
+    }
+}
+
 /// Evaluates `metric` for fixed `f` and sampled moving `m` on a grid of `dims`;
 /// `mask` (0/1 values) selects the voxels the cost averages over.
-pub(crate) fn evaluate(metric: &Metric, dims: [usize; 3], f: &[f64], m: &[f64], mask: Option<&[f64]>) -> MetricEval {
+#[cfg(test)]
+pub(crate) fn evaluate(
+    metric: &SampleMetric,
+    dims: [usize; 3],
+    f: &[f64],
+    m: &[f64],
+    mask: Option<&[f64]>,
+) -> MetricEval {
+    let mut dcost_dm = Vec::new();
+    let cost = evaluate_into(metric, dims, f, m, mask, &mut MetricScratch::default(), &mut dcost_dm);
+    MetricEval { cost, dcost_dm }
+}
+
+/// [`evaluate`] with reused buffers: writes the derivative into `dcost_dm` (resized) and
+/// returns the cost.
+pub(crate) fn evaluate_into(
+    metric: &SampleMetric,
+    dims: [usize; 3],
+    f: &[f64],
+    m: &[f64],
+    mask: Option<&[f64]>,
+    scratch: &mut MetricScratch,
+    dcost_dm: &mut Vec<f64>,
+) -> f64 {
     match metric {
-        Metric::Ssd => ssd(f, m, mask),
-        Metric::Ncc { radius } => ncc(dims, f, m, mask, *radius),
+        SampleMetric::Ssd => ssd(f, m, mask, dcost_dm),
+        SampleMetric::Ncc { radius } => ncc(dims, f, m, mask, *radius, scratch, dcost_dm),
     }
 }
 
@@ -44,54 +119,93 @@ fn mask_at(mask: Option<&[f64]>, n: usize) -> f64 {
     mask.map_or(1.0, |w| w[n])
 }
 
-fn ssd(f: &[f64], m: &[f64], mask: Option<&[f64]>) -> MetricEval {
+fn ssd(f: &[f64], m: &[f64], mask: Option<&[f64]>, dcost_dm: &mut Vec<f64>) -> f64 {
     let [sum, count] = ordered_sum(f.len(), |n| {
         let w = mask_at(mask, n);
         [w * (f[n] - m[n]).powi(2), w]
     });
+    dcost_dm.resize(f.len(), 0.0);
     if count <= 0.0 {
-        return MetricEval { cost: 0.0, dcost_dm: vec![0.0; f.len()] };
+        dcost_dm.fill(0.0);
+        return 0.0;
     }
-    let dcost_dm = (0..f.len()).into_par_iter().map(|n| -2.0 * mask_at(mask, n) * (f[n] - m[n]) / count).collect();
-    MetricEval { cost: sum / count, dcost_dm }
+    dcost_dm.par_iter_mut().enumerate().for_each(|(n, d)| *d = -2.0 * mask_at(mask, n) * (f[n] - m[n]) / count);
+    sum / count
 }
 
 /// Greedy's NCC with the three-pass box-sum gradient: box sums of f, m, f², m², fm give
 /// each window's statistics; per window the derivatives of ncc with respect to one
 /// sample are `2(N q_fm f − N q_m m + Σm q_m − Σf q_fm)`; a box sum of those three
 /// coefficients (the box filter is its own adjoint) collects all windows containing a voxel.
-fn ncc(dims: [usize; 3], f: &[f64], m: &[f64], mask: Option<&[f64]>, radius: [usize; 3]) -> MetricEval {
+/// The z part of each box sum is fused with what consumes it, slice by slice, so neither
+/// the full statistics nor the full adjoint sums are ever stored.
+fn ncc(
+    dims: [usize; 3],
+    f: &[f64],
+    m: &[f64],
+    mask: Option<&[f64]>,
+    radius: [usize; 3],
+    scratch: &mut MetricScratch,
+    dcost_dm: &mut Vec<f64>,
+) -> f64 {
     let len = f.len();
+    let slice = dims[0] * dims[1];
     let n_win = radius.iter().map(|r| (2 * r + 1) as f64).product::<f64>();
-    let sums = box_sums(dims, radius, |n| [f[n], m[n], f[n] * f[n], m[n] * m[n], f[n] * m[n]]);
-    // Per window: ncc and the three adjoint coefficients (zero outside the mask); cheap
-    // enough to evaluate twice rather than store.
-    let window = |n: usize| -> [f64; 4] {
-        let w = mask_at(mask, n);
-        if w == 0.0 {
-            return [0.0; 4];
-        }
-        let [sf, sm, sff, smm, sfm] = sums[n];
-        let cov = n_win * sfm - sf * sm;
-        let var_f = n_win * sff - sf * sf + NCC_VARIANCE_EPSILON;
-        let var_m = n_win * smm - sm * sm + NCC_VARIANCE_EPSILON;
-        let q_fm = cov.abs() / (var_f * var_m);
-        let value = cov * q_fm;
-        let q_m = value / var_m;
-        [value, n_win * q_fm, n_win * q_m, sm * q_m - sf * q_fm]
-    };
-    let [total, count] = ordered_sum(len, |n| [window(n)[0], mask_at(mask, n)]);
+    let MetricScratch { sums, coefficients } = scratch;
+    box_sums_xy_into(dims, radius, |n| [f[n], m[n], f[n] * f[n], m[n] * m[n], f[n] * m[n]], sums);
+    // Per window (z-slice by z-slice): ncc summed in voxel order, the mask count, and the
+    // three adjoint coefficients (zero outside the mask).
+    coefficients.resize(len, [0.0; 3]);
+    let stats = &*sums;
+    let slice_sums: Vec<[f64; 2]> = coefficients
+        .par_chunks_mut(slice)
+        .enumerate()
+        .map_init(
+            || vec![0.0; 5 * slice],
+            |window, (k, coef)| {
+                box_sum_z_slice(stats, dims, radius[2], k, window);
+                let mut acc = [0.0; 2];
+                for (e, (c, s)) in coef.iter_mut().zip(window.chunks_exact(5)).enumerate() {
+                    let w = mask_at(mask, k * slice + e);
+                    if w == 0.0 {
+                        *c = [0.0; 3];
+                        continue;
+                    }
+                    let (sf, sm, sff, smm, sfm) = (s[0], s[1], s[2], s[3], s[4]);
+                    let cov = n_win * sfm - sf * sm;
+                    let var_f = n_win * sff - sf * sf + NCC_VARIANCE_EPSILON;
+                    let var_m = n_win * smm - sm * sm + NCC_VARIANCE_EPSILON;
+                    let q_fm = cov.abs() / (var_f * var_m);
+                    let value = cov * q_fm;
+                    let q_m = value / var_m;
+                    *c = [n_win * q_fm, n_win * q_m, sm * q_m - sf * q_fm];
+                    acc[0] += value;
+                    acc[1] += w;
+                }
+                acc
+            },
+        )
+        .collect();
+    let [total, count] = slice_sums.iter().fold([0.0; 2], |a, s| [a[0] + s[0], a[1] + s[1]]);
+    dcost_dm.resize(len, 0.0);
     if count <= 0.0 {
-        return MetricEval { cost: 0.0, dcost_dm: vec![0.0; len] };
+        dcost_dm.fill(0.0);
+        return 0.0;
     }
-    let z = box_sums(dims, radius, |n| {
-        let [_, a, b, c] = window(n);
-        [a, b, c]
-    });
-    drop(sums);
-    let dcost_dm =
-        (0..len).into_par_iter().map(|n| -2.0 * (z[n][0] * f[n] - z[n][1] * m[n] + z[n][2]) / count).collect();
-    MetricEval { cost: -total / count, dcost_dm }
+    let coef = &*coefficients;
+    box_sums_xy_into(dims, radius, |n| coef[n], sums);
+    let adjoint = &*sums;
+    dcost_dm.par_chunks_mut(slice).enumerate().for_each_init(
+        || vec![0.0; 3 * slice],
+        |z, (k, out)| {
+            box_sum_z_slice(adjoint, dims, radius[2], k, z);
+            for (e, (o, z)) in out.iter_mut().zip(z.chunks_exact(3)).enumerate() {
+                let n = k * slice + e;
+                *o = -2.0 * (z[0] * f[n] - z[1] * m[n] + z[2]) / count;
+            }
+        },
+    );
+    -total / count
 }
 
 #[cfg(test)]
@@ -109,7 +223,7 @@ mod tests {
     }
 
     /// Central finite differences of the cost with respect to single samples.
-    fn check_gradient(metric: Metric, mask: Option<&[f64]>) {
+    fn check_gradient(metric: SampleMetric, mask: Option<&[f64]>) {
         let dims = [9, 8, 7];
         let f = pattern(dims, 0.0);
         let m = pattern(dims, 0.9);
@@ -133,17 +247,17 @@ mod tests {
 
     #[test]
     fn ssd_gradient_matches_finite_differences() {
-        check_gradient(Metric::Ssd, None);
+        check_gradient(SampleMetric::Ssd, None);
         let mask: Vec<f64> = (0..504).map(|n| if n % 3 == 0 { 0.0 } else { 1.0 }).collect();
-        check_gradient(Metric::Ssd, Some(&mask));
+        check_gradient(SampleMetric::Ssd, Some(&mask));
     }
 
     #[test]
     fn ncc_gradient_matches_finite_differences_with_border_windows_and_mask() {
-        check_gradient(Metric::Ncc { radius: [2, 2, 2] }, None);
-        check_gradient(Metric::Ncc { radius: [1, 2, 0] }, None);
+        check_gradient(SampleMetric::Ncc { radius: [2, 2, 2] }, None);
+        check_gradient(SampleMetric::Ncc { radius: [1, 2, 0] }, None);
         let mask: Vec<f64> = (0..504).map(|n| if (n / 9) % 2 == 0 { 1.0 } else { 0.0 }).collect();
-        check_gradient(Metric::Ncc { radius: [2, 1, 1] }, Some(&mask));
+        check_gradient(SampleMetric::Ncc { radius: [2, 1, 1] }, Some(&mask));
     }
 
     #[test]
@@ -162,13 +276,13 @@ mod tests {
                 }
             })
             .collect();
-        let e = evaluate(&Metric::Ncc { radius: [2; 3] }, dims, &f, &m, Some(&mask));
+        let e = evaluate(&SampleMetric::Ncc { radius: [2; 3] }, dims, &f, &m, Some(&mask));
         // Exactly −1 but for the 1e-2 variance regulariser (relative effect ≪ 1e-3 here).
         assert!((e.cost + 1.0).abs() < 1e-3, "cost {}", e.cost);
         let neg: Vec<f64> = f.iter().map(|v| -v).collect();
-        let e2 = evaluate(&Metric::Ncc { radius: [2; 3] }, dims, &f, &neg, Some(&mask));
+        let e2 = evaluate(&SampleMetric::Ncc { radius: [2; 3] }, dims, &f, &neg, Some(&mask));
         assert!((e2.cost - 1.0).abs() < 1e-3, "anti-correlated cost {}", e2.cost);
-        let s = evaluate(&Metric::Ssd, dims, &f, &f, None);
+        let s = evaluate(&SampleMetric::Ssd, dims, &f, &f, None);
         assert_eq!(s.cost, 0.0);
     }
 }

@@ -10,13 +10,21 @@ use crate::grid::{compose_into, Field};
 /// squarings `w ← w + w∘(Id + w)` from `w = u`, no division inside). Fields are
 /// extended constantly beyond the border (see `grid::sample_field`).
 pub(crate) fn exp_root(u: &[Vector3<f64>], dims: [usize; 3], steps: u32) -> Field {
-    let mut w = u.to_vec();
-    let mut next = if steps > 0 { u.to_vec() } else { Vec::new() };
-    for _ in 0..steps {
-        compose_into(&w, &w, dims, &mut next);
-        std::mem::swap(&mut w, &mut next);
-    }
+    let (mut w, mut next) = (Vec::new(), Vec::new());
+    exp_root_into(u, dims, steps, &mut w, &mut next);
     w
+}
+
+/// [`exp_root`] into `w` with `next` as the second buffer of the squarings (both kept by
+/// the caller between calls, so no field is allocated per step or per iteration).
+pub(crate) fn exp_root_into(u: &[Vector3<f64>], dims: [usize; 3], steps: u32, w: &mut Field, next: &mut Field) {
+    w.clear();
+    w.extend_from_slice(u);
+    next.resize(u.len(), Vector3::zeros());
+    for _ in 0..steps {
+        compose_into(w, w, dims, next);
+        std::mem::swap(w, next);
+    }
 }
 
 /// Jacobian of a field (voxel units) at voxel `n` = (i, j, k) by central differences,
@@ -37,6 +45,7 @@ fn jacobian(u: &[Vector3<f64>], dims: [usize; 3], n: usize, c: [usize; 3]) -> Ma
 }
 
 /// The Lie bracket `[u, v] = (Du) v − (Dv) u`, row by row (no index division per voxel).
+#[cfg(test)]
 pub(crate) fn lie_bracket(u: &[Vector3<f64>], v: &[Vector3<f64>], dims: [usize; 3]) -> Field {
     let mut out = vec![Vector3::zeros(); u.len()];
     out.par_chunks_mut(dims[0]).enumerate().for_each(|(row, o)| {
@@ -48,6 +57,33 @@ pub(crate) fn lie_bracket(u: &[Vector3<f64>], v: &[Vector3<f64>], dims: [usize; 
         }
     });
     out
+}
+
+/// The `-svlb` update `out = u + v + ½ [u, v]` in one pass (no bracket field stored).
+/// Interior voxels take a fast path with the same arithmetic as [`jacobian`] and nalgebra's
+/// matrix–vector product (central differences `/ 2`, columns summed in axis order), so the
+/// result has the same bits as the general path.
+pub(crate) fn lie_bracket_update(u: &[Vector3<f64>], v: &[Vector3<f64>], dims: [usize; 3], out: &mut Field) {
+    out.resize(u.len(), Vector3::zeros());
+    let (nx, sy, sz) = (dims[0], dims[0], dims[0] * dims[1]);
+    out.par_chunks_mut(nx).enumerate().for_each(|(row, o)| {
+        let (j, k) = (row % dims[1], row / dims[1]);
+        let inner_row = j > 0 && j + 1 < dims[1] && k > 0 && k + 1 < dims[2];
+        for (i, b) in o.iter_mut().enumerate() {
+            let n = row * nx + i;
+            let bracket = if inner_row && i > 0 && i + 1 < nx {
+                let d = |f: &[Vector3<f64>], s: usize| (f[n + s] - f[n - s]) / 2.0;
+                let (un, vn) = (u[n], v[n]);
+                let du_v = d(u, 1) * vn.x + d(u, sy) * vn.y + d(u, sz) * vn.z;
+                let dv_u = d(v, 1) * un.x + d(v, sy) * un.y + d(v, sz) * un.z;
+                du_v - dv_u
+            } else {
+                let c = [i, j, k];
+                jacobian(u, dims, n, c) * v[n] - jacobian(v, dims, n, c) * u[n]
+            };
+            *b = u[n] + v[n] + bracket * 0.5;
+        }
+    });
 }
 
 #[cfg(test)]
@@ -85,6 +121,20 @@ mod tests {
         let n = index(dims, 13, 8, 11);
         let x = Vector3::new(13.0, 8.0, 11.0) - centre;
         assert!((w[n] - e * x).norm() < 1e-3, "{} vs {}", w[n], e * x);
+    }
+
+    #[test]
+    fn fused_bracket_update_has_the_bits_of_the_general_formula() {
+        let dims = [7, 6, 5];
+        let u = field(dims, |x, y, z| Vector3::new((0.3 * x + y).sin(), (0.2 * z - x).cos(), (x * y * 0.1).sin()));
+        let v = field(dims, |x, y, z| Vector3::new((y - 0.4 * z).cos(), (x + 0.7 * y).sin(), (0.5 * z).cos() * 0.3));
+        let mut fused = Vec::new();
+        lie_bracket_update(&u, &v, dims, &mut fused);
+        let br = lie_bracket(&u, &v, dims);
+        for n in 0..u.len() {
+            let want = u[n] + v[n] + br[n] * 0.5;
+            assert!(fused[n].iter().zip(want.iter()).all(|(a, b)| a.to_bits() == b.to_bits()), "voxel {n}");
+        }
     }
 
     #[test]

@@ -4,11 +4,57 @@
 //! The types here are the one definition of the schema: the pipeline fills a
 //! [`CaseReport`], the CLI writes it, the cohort command reads many of them back. Keys are
 //! stable; new keys may be added (readers ignore unknown keys).
+//!
+//! Made from reports:
+//! - [`case_markdown`] / [`write_case_markdown`]: report.md, the case's rows of the paper's
+//!   Tables 3 and 4, strain per leaflet in both modes, FE, truth comparison, errors, timings;
+//! - [`strain_map_png`], [`strain_maps_png`] ([`standard_strain_maps`]): strain maps of the
+//!   closed valve seen from the aorta with colour bars; [`contour_slices_png`]: mid-slices
+//!   with the direct, proposed and manual contours;
+//! - [`Cohort::from_reports`] and [`write_cohort`]: cohort.json, cohort.md (with the paper's
+//!   numbers from [`paper`]), cohort.csv, cohort_groups.csv and the Fig. 7-like PNGs.
+//!
+//! Pictures are drawn by `vt-figure`.
+
+mod cohort;
+mod cohort_tables;
+mod figures;
+pub mod format;
+mod json_io;
+mod markdown;
+pub mod paper;
+#[cfg(test)]
+mod test_support;
 
 use std::collections::BTreeMap;
+use std::path::PathBuf;
 
 use serde::{Deserialize, Serialize};
 pub use vt_strain::{Statistic, StrainSummary};
+
+pub use cohort::{
+    CaseFailure, CaseOutcome, CaseValue, Cohort, GroupRow, LeafletGroupStrain, MeanSd, ScoreSummary, MEASURES,
+};
+pub use cohort_tables::{cohort_cases_csv, cohort_groups_csv, cohort_markdown, write_cohort, CohortFiles};
+pub use figures::{
+    contour_slices_png, standard_strain_maps, strain_figure_png, strain_map_image, strain_map_image_from,
+    strain_map_png, strain_maps_png, strain_scale, StrainMap,
+};
+pub use json_io::{read_report, write_report};
+pub use markdown::{case_markdown, leaflet_order, write_case_markdown, STEP_ORDER};
+
+/// Errors of writing reports, tables and figures; each names the file or input at fault.
+#[derive(Debug, thiserror::Error)]
+pub enum ReportError {
+    #[error(transparent)]
+    Figure(#[from] vt_figure::FigureError),
+    #[error("{path}: {source}")]
+    Io { path: PathBuf, source: std::io::Error },
+    #[error("{path}: {message}")]
+    Json { path: PathBuf, message: String },
+    #[error("{what}: {message}")]
+    Input { what: String, message: String },
+}
 
 /// Strain statistics of one mode: `"all"` and one entry per leaflet name (L, R, N, fused "LR"…).
 pub type StrainByLeaflet = BTreeMap<String, StrainSummary>;

@@ -64,22 +64,33 @@ fn writes_a_png_atomically_and_rejects_bad_input() {
     assert_eq!(&buf[..info.buffer_size()], &expected.pixels[..]);
     assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1, "no temporary file left");
 
-    assert!(matches!(preview_image(&image, &[], (5.0, 5.0)), Err(ImagingError::Parameter { name: "window", .. })));
+    assert!(matches!(preview_image(&image, &[], (5.0, 5.0)), Err(FigureError::Parameter { name: "window", .. })));
     let other = LabelVolume::filled(Geometry::new([20, 30, 10], [1.0; 3], [0.0; 3]).unwrap(), 0);
-    assert!(matches!(preview_image(&image, &[(&other, [1, 2, 3])], (0.0, 1.0)), Err(ImagingError::Grid(_))));
+    assert!(matches!(preview_image(&image, &[(&other, [1, 2, 3])], (0.0, 1.0)), Err(FigureError::Grid(_))));
 }
 
 #[test]
-fn stacking_and_upscaling_keep_every_pixel() {
-    let a = RgbImage { width: 2, height: 1, pixels: vec![10, 20, 30, 40, 50, 60] };
-    let b = RgbImage { width: 1, height: 2, pixels: vec![1, 2, 3, 4, 5, 6] };
-    let s = stack_vertically(&[a, b]);
-    assert_eq!((s.width, s.height), (2, 1 + 4 + 2));
-    assert_eq!(
-        (s.pixel(1, 0), s.pixel(0, 5), s.pixel(0, 6), s.pixel(1, 5)),
-        ([40, 50, 60], [1, 2, 3], [4, 5, 6], [0; 3])
-    );
-    let u = upscale(&s, 3);
-    assert_eq!((u.width, u.height), (6, 21));
-    assert_eq!((u.pixel(5, 2), u.pixel(3, 0), u.pixel(0, 20)), ([40, 50, 60], [40, 50, 60], [4, 5, 6]));
+fn legend_lists_each_overlay_with_its_colour() {
+    let img = RgbImage::filled(10, 6, [9, 9, 9]);
+    let out = with_legend(&img, &[("direct", [255, 0, 0]), ("manual", [0, 255, 0])], 1);
+    // Legend row: 4-pixel gap, then swatches of 7 × 7 at y = 6 + 4 + 2 = 12.
+    assert_eq!(out.height, 6 + 4 + 11);
+    assert_eq!(out.pixel(0, 0), [9, 9, 9]);
+    assert_eq!(out.pixel(4, 12), [255, 0, 0]);
+    assert_eq!(out.pixel(10, 18), [255, 0, 0]);
+    let second = 4 + 7 + 2 + text_width("direct", 1) + 16;
+    assert_eq!(out.pixel(second, 12), [0, 255, 0]);
+    assert_eq!(out.pixel(second - 1, 12), [0, 0, 0]);
+    // The name's first glyph 'd' has ink at column 4 of row 0.
+    assert_eq!(out.pixel(4 + 7 + 2 + 4, 12), [255, 255, 255]);
+    assert_eq!(with_legend(&img, &[], 1), img);
+}
+
+#[test]
+fn auto_window_takes_the_percentiles() {
+    let g = Geometry::new([101, 1, 1], [1.0; 3], [0.0; 3]).unwrap();
+    let image = GrayVolume::from_vec(g.clone(), (0..101).map(|v| v as f32 * 2.0).collect()).unwrap();
+    assert_eq!(auto_window(&image), (2.0, 198.0));
+    let flat = GrayVolume::filled(g, 5.0);
+    assert_eq!(auto_window(&flat), (4.0, 6.0));
 }

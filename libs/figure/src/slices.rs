@@ -13,34 +13,18 @@
 //! a fixed shade of the overlay colour: l = 1, 4, 7… the colour itself; 2, 5, … the
 //! colour halfway to white; 3, 6, … the colour at half brightness. Later overlays are
 //! drawn over earlier ones.
+//!
+//! [`with_legend`] adds a strip below with a colour swatch and a name per overlay;
+//! [`auto_window`] picks a grey window from the image's percentiles.
 
 use std::path::Path;
 
 use vt_volume::{GrayVolume, LabelVolume, GRID_TOLERANCE_MM};
 
-use crate::imaging::ImagingError;
+use crate::font::{draw_text, text_width, GLYPH_HEIGHT};
+use crate::{write_png, FigureError, RgbImage, BLACK, WHITE};
 
 const GAP: usize = 4;
-
-/// An RGB image, row-major, 3 bytes per pixel.
-#[derive(Debug, Clone, PartialEq)]
-pub struct RgbImage {
-    pub width: usize,
-    pub height: usize,
-    pub pixels: Vec<u8>,
-}
-
-impl RgbImage {
-    pub fn pixel(&self, x: usize, y: usize) -> [u8; 3] {
-        let o = 3 * (y * self.width + x);
-        [self.pixels[o], self.pixels[o + 1], self.pixels[o + 2]]
-    }
-
-    fn set(&mut self, x: usize, y: usize, c: [u8; 3]) {
-        let o = 3 * (y * self.width + x);
-        self.pixels[o..o + 3].copy_from_slice(&c);
-    }
-}
 
 /// Writes the preview PNG to `path` atomically (temporary file in the same directory,
 /// then rename). `window` = (value shown black, value shown white).
@@ -49,7 +33,7 @@ pub fn render_preview(
     overlays: &[(&LabelVolume, [u8; 3])],
     window: (f32, f32),
     path: &Path,
-) -> Result<(), ImagingError> {
+) -> Result<(), FigureError> {
     let rgb = preview_image(image, overlays, window)?;
     write_png(&rgb, path)
 }
@@ -59,10 +43,10 @@ pub fn preview_image(
     image: &GrayVolume,
     overlays: &[(&LabelVolume, [u8; 3])],
     window: (f32, f32),
-) -> Result<RgbImage, ImagingError> {
+) -> Result<RgbImage, FigureError> {
     let (lo, hi) = window;
     if !(lo.is_finite() && hi.is_finite() && lo < hi) {
-        return Err(ImagingError::Parameter {
+        return Err(FigureError::Parameter {
             name: "window",
             value: format!("({lo}, {hi})"),
             expected: "finite (black, white) with black < white",
@@ -70,20 +54,20 @@ pub fn preview_image(
     }
     for (n, (labels, _)) in overlays.iter().enumerate() {
         if !labels.geometry().same_grid(image.geometry(), GRID_TOLERANCE_MM) {
-            return Err(ImagingError::Grid(format!("overlay {n} is on another grid than the image")));
+            return Err(FigureError::Grid(format!("overlay {n} is on another grid than the image")));
         }
     }
     let centre = slice_centre(image, overlays);
     let panels = panels(image, centre);
     let width = panels.iter().map(|p| p.width).sum::<usize>() + GAP * (panels.len() - 1);
     let height = panels.iter().map(|p| p.height).max().unwrap_or(0);
-    let mut out = RgbImage { width, height, pixels: vec![0; 3 * width * height] };
+    let mut out = RgbImage::filled(width, height, BLACK);
     let mut x0 = 0;
     for panel in &panels {
         for y in 0..panel.height {
             for x in 0..panel.width {
                 let g = window_grey(*image.data().get(panel.voxel[y * panel.width + x]).unwrap_or(&lo), lo, hi);
-                out.set(x0 + x, y, [g; 3]);
+                out.set((x0 + x) as i64, y as i64, [g; 3]);
             }
         }
         for (labels, colour) in overlays {
@@ -91,7 +75,7 @@ pub fn preview_image(
             for y in 0..panel.height {
                 for x in 0..panel.width {
                     if is_contour(&l, panel.width, panel.height, x, y) {
-                        out.set(x0 + x, y, shade(*colour, l[y * panel.width + x]));
+                        out.set((x0 + x) as i64, y as i64, shade(*colour, l[y * panel.width + x]));
                     }
                 }
             }
@@ -187,52 +171,48 @@ fn panels(image: &GrayVolume, c: [usize; 3]) -> Vec<Panel> {
         .collect()
 }
 
-/// Writes `img` as an 8-bit RGB PNG, atomically.
-pub fn write_png(img: &RgbImage, path: &Path) -> Result<(), ImagingError> {
-    let fail = |message: String| ImagingError::Output { path: path.to_path_buf(), message };
-    let mut encoded = Vec::new();
-    {
-        let mut enc = png::Encoder::new(&mut encoded, img.width as u32, img.height as u32);
-        enc.set_color(png::ColorType::Rgb);
-        enc.set_depth(png::BitDepth::Eight);
-        let mut writer = enc.write_header().map_err(|e| fail(format!("PNG header: {e}")))?;
-        writer.write_image_data(&img.pixels).map_err(|e| fail(format!("PNG data: {e}")))?;
-        writer.finish().map_err(|e| fail(format!("PNG end: {e}")))?;
+/// Grey window (value shown black, value shown white) from the 1st and 99th
+/// percentiles of the finite values, sampled on a fixed stride of at most ~65 536
+/// voxels (deterministic). A constant or empty image gets (v − 1, v + 1).
+pub fn auto_window(image: &GrayVolume) -> (f32, f32) {
+    let data = image.data();
+    let stride = (data.len() / 65_536).max(1);
+    let mut sample: Vec<f32> = data.iter().step_by(stride).copied().filter(|v| v.is_finite()).collect();
+    if sample.is_empty() {
+        return (-1.0, 1.0);
     }
-    vt_atomic_file::write_bytes(path, &encoded).map_err(|e| fail(e.to_string()))
+    sample.sort_by(f32::total_cmp);
+    let at = |q: f64| sample[((sample.len() - 1) as f64 * q).round() as usize];
+    let (lo, hi) = (at(0.01), at(0.99));
+    if lo < hi {
+        (lo, hi)
+    } else {
+        (lo - 1.0, lo + 1.0)
+    }
 }
 
-/// Stacks previews top to bottom, left-aligned, on black, with a 4-pixel gap.
-pub fn stack_vertically(rows: &[RgbImage]) -> RgbImage {
-    const GAP: usize = 4;
-    let width = rows.iter().map(|r| r.width).max().unwrap_or(0);
-    let height = rows.iter().map(|r| r.height).sum::<usize>() + GAP * rows.len().saturating_sub(1);
-    let mut pixels = vec![0u8; 3 * width * height];
-    let mut top = 0;
-    for r in rows {
-        for y in 0..r.height {
-            let src = &r.pixels[3 * y * r.width..3 * (y + 1) * r.width];
-            let start = 3 * (top + y) * width;
-            pixels[start..start + src.len()].copy_from_slice(src);
-        }
-        top += r.height + GAP;
+/// `img` with a legend strip below: per entry a filled swatch in its colour and the
+/// name in white, left to right, on black. Font scale `text_scale`.
+pub fn with_legend(img: &RgbImage, entries: &[(&str, [u8; 3])], text_scale: usize) -> RgbImage {
+    let s = text_scale.max(1);
+    let row_height = (GLYPH_HEIGHT + 4) * s;
+    let swatch = GLYPH_HEIGHT * s;
+    let entry_width = |name: &str| swatch + 2 * s + text_width(name, s) + 4 * GAP * s;
+    let legend_width: usize = entries.iter().map(|(n, _)| entry_width(n)).sum::<usize>() + GAP;
+    let width = img.width.max(legend_width);
+    let height = img.height + if entries.is_empty() { 0 } else { row_height + GAP };
+    let mut out = RgbImage::filled(width, height, BLACK);
+    out.blit(img, 0, 0);
+    let y = (img.height + GAP + 2 * s) as i64;
+    let mut x = GAP as i64;
+    for (name, colour) in entries {
+        out.fill_rect(x, y, swatch as i64, swatch as i64, *colour);
+        draw_text(&mut out, x + (swatch + 2 * s) as i64, y, name, WHITE, s);
+        x += entry_width(name) as i64;
     }
-    RgbImage { width, height, pixels }
-}
-
-/// Enlarges an image by an integer factor (each pixel becomes a factor × factor block).
-pub fn upscale(img: &RgbImage, factor: usize) -> RgbImage {
-    let factor = factor.max(1);
-    let (width, height) = (img.width * factor, img.height * factor);
-    let mut pixels = Vec::with_capacity(3 * width * height);
-    for y in 0..height {
-        for x in 0..width {
-            pixels.extend_from_slice(&img.pixel(x / factor, y / factor));
-        }
-    }
-    RgbImage { width, height, pixels }
+    out
 }
 
 #[cfg(test)]
-#[path = "preview_tests.rs"]
+#[path = "slices_tests.rs"]
 mod tests;

@@ -1,0 +1,110 @@
+//! `valvetrack run`: the whole FEM-augmented pipeline on one case (DESIGN §1).
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result};
+use vt_case::Modality;
+use vt_observe::Observer;
+use vt_phantom::{Age, CaseSpec, ImageSize, ValveType};
+use vt_pipeline::PipelineParams;
+
+/// Track the valve from open to closed and measure leaflet strain.
+///
+/// Steps: direct registration open → closed; medial surface of the open leaflets; annulus
+/// motion through the direct registration; FE closure; the FE frames as binary images,
+/// registered pairwise; the synthetic closed image; its registration to the real closed
+/// image; the proposed closed segmentation and the tracked closed mesh; strain (exact and
+/// paper modes); evaluation against the closed segmentation and a phantom's truth/ when
+/// present. Writes into --out: report.json, the meshes (VTK, with strain arrays), the
+/// segmentations (NIfTI) and every transform (transforms/, Greedy-compatible).
+///
+/// Without CASE, the built-in default phantom (full-size adult trileaflet TEE) is written
+/// to OUT/case/ and run.
+#[derive(clap::Args)]
+pub struct Args {
+    /// The case manifest (case.yaml); default: the built-in phantom.
+    case: Option<PathBuf>,
+    /// Output directory (created if needed).
+    #[arg(long)]
+    out: PathBuf,
+    /// Pipeline parameters as JSON (any subset of the keys of parameters.json).
+    #[arg(long)]
+    params: Option<PathBuf>,
+    /// Target edge length of the medial mesh (mm), overriding --params (paper: 0.4).
+    #[arg(long)]
+    edge_mm: Option<f64>,
+}
+
+/// The paper's parameters, or those of a JSON file (any subset of parameters.json's keys).
+pub fn load_params(path: Option<&Path>) -> Result<PipelineParams> {
+    let Some(path) = path else { return Ok(PipelineParams::default()) };
+    let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    serde_json::from_str(&text).with_context(|| format!("{}: pipeline parameters", path.display()))
+}
+
+pub fn run(args: Args, observer: &dyn Observer) -> Result<()> {
+    let mut params = load_params(args.params.as_deref())?;
+    if let Some(edge) = args.edge_mm {
+        params.medial.edge_mm = edge;
+    }
+    let manifest = match &args.case {
+        Some(path) => path.clone(),
+        None => {
+            let spec = CaseSpec {
+                valve: ValveType::Tav,
+                age: Age::Adult,
+                modality: Modality::Tee,
+                seed: 1,
+                size: ImageSize::Full,
+            };
+            let dir = args.out.join("case");
+            vt_phantom::write_case(&spec, &dir, observer)
+                .with_context(|| format!("writing the default phantom to {}", dir.display()))?
+                .manifest
+        }
+    };
+    let (case, warnings) = vt_case::Case::load(&manifest)?;
+    for w in &warnings {
+        eprintln!("warning: {w}");
+    }
+    let outcome = vt_pipeline::run_case(&case, &params, observer)
+        .with_context(|| format!("running the pipeline on {}", manifest.display()))?;
+    vt_pipeline::write_outputs(&outcome, &args.out).with_context(|| format!("writing {}", args.out.display()))?;
+    print_summary(&outcome.report);
+    println!("  written to {}", args.out.display());
+    Ok(())
+}
+
+fn print_summary(report: &vt_report::CaseReport) {
+    println!("{} ({}, {})", report.case_id, report.group, report.modality);
+    if let Some(s) = &report.segmentation {
+        println!(
+            "  MSD direct {:.2} mm → proposed {:.2} mm ({:+.0} %); Dice {:.3} → {:.3}",
+            s.direct.msd_mm,
+            s.proposed.msd_mm,
+            -100.0 * s.improvement,
+            s.direct.dice,
+            s.proposed.dice
+        );
+    }
+    if let Some(strain) = &report.strain {
+        for (mode, table) in [("exact", &strain.exact), ("paper", &strain.paper)] {
+            for (leaflet, s) in table {
+                println!(
+                    "  {mode:<5} {leaflet:<4} areal {:6.1} %  effective {:6.1} %  magnitude {:6.1} %",
+                    100.0 * s.areal.mean,
+                    100.0 * s.effective.mean,
+                    100.0 * s.gl_magnitude.mean
+                );
+            }
+        }
+    }
+    if let Some(t) = &report.truth {
+        println!("  tracked mesh to the true closed surface: {:.2} mm", t.tracked_mesh_msd_mm);
+    }
+    for e in &report.errors {
+        println!("  step {} failed: {}", e.step, e.message);
+    }
+    let times: Vec<String> = report.timings_s.iter().map(|(k, v)| format!("{k} {v:.1} s")).collect();
+    println!("  times: {}", times.join(", "));
+}
