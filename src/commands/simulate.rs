@@ -6,8 +6,8 @@ use anyhow::{bail, Context, Result};
 use clap::ValueEnum;
 use nalgebra::Vector3;
 use vt_fe::{
-    solve_dynamic, Constraints, ContactSettings, DynamicLoads, DynamicSettings, Integrator, ShellModel, ShellSettings,
-    MMHG_IN_MPA,
+    solve_dynamic, write_feb, Constraints, ContactSettings, DynamicLoads, DynamicSettings, FebProblem, Integrator,
+    ShellModel, ShellSettings, MMHG_IN_MPA,
 };
 use vt_mesh::BoundaryTag;
 
@@ -19,6 +19,7 @@ use vt_mesh::BoundaryTag;
 /// MESH is a tagged mesh from `valvetrack medial` or a phantom's truth/: cell array
 /// `leaflet`, point array `boundary` (1 = attached, 2 = free edge), normals toward
 /// the aortic side. Material: the paper's Lee–Sacks parameters (Table 1).
+/// `--export-feb FILE` writes the same model as an FEBio 4.0 file before solving.
 #[derive(clap::Args)]
 pub struct Args {
     mesh: PathBuf,
@@ -44,6 +45,10 @@ pub struct Args {
     /// Leaflets may pass through each other (for comparison only).
     #[arg(long)]
     no_contact: bool,
+    /// Also write the same model (tri3 shells, material, loads, annulus motion, contact,
+    /// dynamic control) as an FEBio 4.0 input file, before solving.
+    #[arg(long, value_name = "FILE")]
+    export_feb: Option<PathBuf>,
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -85,11 +90,6 @@ pub fn run(args: Args, bars: &crate::progress::ProgressBars) -> Result<()> {
     };
     let model = ShellModel::new(&mesh, settings)
         .with_context(|| format!("building the shell model of {}", args.mesh.display()))?;
-    let ramp = args.ramp_s;
-    let fixed = mesh.boundary.iter().map(|&b| [b == BoundaryTag::Attached; 3]).collect();
-    let constraints = Constraints { fixed, displacement: Box::new(move |t, v| target[v] * (t / ramp).min(1.0)) };
-    let p = pressure_mmhg * MMHG_IN_MPA;
-    let loads = DynamicLoads { pressure: Box::new(move |t: f64| p * (t / ramp).min(1.0)) };
     // ρ∞ = 0 damps the high-frequency ringing of the impact at coaptation.
     let dynamic = DynamicSettings {
         end_time: args.end_s,
@@ -98,6 +98,26 @@ pub fn run(args: Args, bars: &crate::progress::ProgressBars) -> Result<()> {
         integrator: Integrator::GeneralizedAlpha { rho_inf: 0.0 },
         ..Default::default()
     };
+    let p = pressure_mmhg * MMHG_IN_MPA;
+    if let Some(path) = &args.export_feb {
+        let problem = FebProblem {
+            mesh: &mesh,
+            thickness: h,
+            material: settings.material,
+            pressure: p,
+            ramp_time: args.ramp_s,
+            annulus_displacement: &target,
+            annulus: settings.annulus,
+            contact: settings.contact,
+            dynamics: &dynamic,
+        };
+        write_feb(path, &problem).with_context(|| format!("exporting the FEBio model to {}", path.display()))?;
+        println!("FEBio 4.0 model written to {}", path.display());
+    }
+    let ramp = args.ramp_s;
+    let fixed = mesh.boundary.iter().map(|&b| [b == BoundaryTag::Attached; 3]).collect();
+    let constraints = Constraints { fixed, displacement: Box::new(move |t, v| target[v] * (t / ramp).min(1.0)) };
+    let loads = DynamicLoads { pressure: Box::new(move |t: f64| p * (t / ramp).min(1.0)) };
     let run = solve_dynamic(&model, &loads, &constraints, None, &dynamic, bars);
     std::fs::create_dir_all(&args.out).with_context(|| format!("creating {}", args.out.display()))?;
     let written = vt_fe::write_frames(&args.out, &mesh, &model, &run.frames)?;

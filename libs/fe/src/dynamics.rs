@@ -240,9 +240,38 @@ fn run(
     let mut state = State { x: model.reference.clone(), v: v0, a: vec![Vector3::zeros(); n] };
     let (mut time, mut dt, mut retries) = (0.0, settings.initial_step, 0);
     let mut monitor = Monitor { stage, iterations: 0 };
+    let mut gap_limit = model.penetration_limit();
     while time < settings.end_time * (1.0 - 1e-12) {
         let step = dt.min(settings.end_time - time);
-        match advance(model, &mut system, &mass, loads, constraints, settings, &k, &state, time, step, &mut monitor) {
+        let advanced =
+            advance(model, &mut system, &mass, loads, constraints, settings, &k, &state, time, step, &mut monitor)
+                .and_then(|result| match gap_limit {
+                    Some((tolerance, limit)) => {
+                        match model.contact_violation(&result.state.x, &system.dof_to_free, limit) {
+                            // The generalised-α contact acts at the mid-point, so the end of a fast
+                            // step can overshoot: retry smaller. When the smallest steps still end
+                            // inside (the prescribed motion or the pressure drives the pair closer
+                            // than the penalty holds), accept it, say so, and guard the new distance.
+                            Some(gap) if retries < settings.max_retries && dt * 0.5 >= settings.min_step => Err((
+                                result.residual,
+                                step,
+                                format!("end-of-step contact gap {gap:.4} mm: the step overshoots"),
+                            )),
+                            Some(gap) => {
+                                stage.note(&format!(
+                            "t = {:.6} s: contact gap {gap:.4} mm stays below {limit:.4} mm at Δt = {step:.3e} s; \
+                             accepted (the reported minimum gap shows it)",
+                            time + step
+                        ));
+                                gap_limit = Some((tolerance, (1.0 - tolerance) * gap));
+                                Ok(result)
+                            }
+                            None => Ok(result),
+                        }
+                    }
+                    None => Ok(result),
+                });
+        match advanced {
             Ok(result) => {
                 time += step;
                 retries = 0;
@@ -385,9 +414,6 @@ fn advance(
                   reformations: usize,
                   residual: f64,
                   step: f64| {
-        if let Some(gap) = model.contact_violation(&y) {
-            return Err((residual, step, format!("end-of-step contact gap {gap:.4} mm: the step overshoots")));
-        }
         // With α_f = 1 the last evaluation was at y itself.
         let strain = match energy_at_y {
             Some(e) if k.alpha_f == 1.0 => e,

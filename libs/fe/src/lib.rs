@@ -28,7 +28,10 @@
 //! thickness offset, spatial-hash search at every evaluation (exclusions precomputed), a
 //! relative-motion step limiter in the line search.
 //!
-//! Not (yet) here: edge–edge contact, the FEBio `.feb` export.
+//! FEBio bridge ([`febio`]): the same closure problem as an FEBio 4.0 input file (tri3 shells,
+//! Lee–Sacks, follower pressure, prescribed annulus, sliding-elastic contact, dynamic control).
+//!
+//! Not (yet) here: edge–edge contact.
 //! Units: mm, N, MPa, tonne/mm³, s.
 
 pub mod bending;
@@ -37,6 +40,7 @@ pub mod contact;
 mod contact_search;
 pub mod dynamics;
 mod error;
+pub mod febio;
 pub mod frames;
 pub(crate) mod hyperdual;
 pub mod material;
@@ -50,6 +54,7 @@ pub use closure_metrics::{closure_metrics, ClosureMetrics};
 pub use contact::ContactSettings;
 pub use dynamics::{solve_dynamic, DynamicLoads, DynamicRun, DynamicSettings, Frame, Integrator, DYNAMICS_STAGE};
 pub use error::FeError;
+pub use febio::{write_feb, FebProblem};
 pub use frames::{frame_mesh, write_frames};
 pub use material::{Compressibility, LeeSacks, MaterialError, MembraneResponse, VolumetricModel, MMHG_IN_MPA};
 pub use model::{AnnulusSupport, FaceState, ShellModel, ShellSettings, SymmetryPlane};
@@ -61,6 +66,8 @@ mod contact_tests;
 mod dynamics_tests;
 #[cfg(test)]
 mod element_tests;
+#[cfg(test)]
+mod febio_tests;
 #[cfg(test)]
 mod test_meshes;
 #[cfg(test)]

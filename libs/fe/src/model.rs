@@ -284,12 +284,26 @@ impl ShellModel {
         pairs.iter().map(|p| p.2).reduce(f64::min)
     }
 
-    /// The smallest pair distance at x when it is below (1 − penetration_tolerance) ξ.
-    pub(crate) fn contact_violation(&self, x: &[Vector3<f64>]) -> Option<f64> {
-        let (settings, geometry) = self.contact.as_ref()?;
-        let limit = (1.0 - settings.penetration_tolerance) * settings.offset;
+    /// The smallest pair distance below `limit` at x (None: none, or no contact). Pairs whose
+    /// four vertices are all prescribed do not count: the boundary condition moves them
+    /// together (e.g. neighbouring commissure vertices of a contracting annulus), contact
+    /// cannot act on them and no time step removes them.
+    pub(crate) fn contact_violation(&self, x: &[Vector3<f64>], dof_to_free: &[u32], limit: f64) -> Option<f64> {
+        let (_, geometry) = self.contact.as_ref()?;
+        let free = |v: usize| (0..3).any(|c| dof_to_free[3 * v + c] != u32::MAX);
         let pairs = close_pairs(geometry, x, limit);
-        pairs.iter().map(|p| p.2).reduce(f64::min)
+        pairs
+            .iter()
+            .filter(|&&(v, t, _)| free(v) || geometry.triangles[t].iter().any(|&w| free(w)))
+            .map(|p| p.2)
+            .reduce(f64::min)
+    }
+
+    /// The contact's penetration tolerance and the distance (1 − tolerance) ξ below which a
+    /// dynamic step is rejected.
+    pub(crate) fn penetration_limit(&self) -> Option<(f64, f64)> {
+        let (settings, _) = self.contact.as_ref()?;
+        Some((settings.penetration_tolerance, (1.0 - settings.penetration_tolerance) * settings.offset))
     }
 
     /// Number of vertex–triangle pairs of *different* leaflets inside the activation distance

@@ -52,4 +52,6 @@ pub use registration::{direct_registration, propagate_labels, register_pair, Dir
 pub use run::{label_names, read_inputs, run_case, run_inputs, CaseInputs, CaseOutcome, ClosedFrame};
 pub use strain_step::{attach_strain_arrays, strain, summarise, StrainArrays, StrainResult};
 pub use timings::Timings;
-pub use tracking::{fe_prior, smooth_displacement, track, track_with_prior, Tracking, TrackingInputs};
+pub use tracking::{
+    fe_prior, smooth_displacement, smoothing_iterations, track, track_with_prior, Tracking, TrackingInputs,
+};

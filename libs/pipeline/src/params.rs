@@ -143,12 +143,14 @@ pub struct PipelineParams {
     pub synthetic: RegistrationSettings,
     /// Label interpolation smoothing (voxels) for propagated segmentations.
     pub label_sigma_vox: f64,
-    /// Jacobi smoothing steps, over the mesh's edges, of the φ3 correction (tracked − FE
-    /// last frame) before strain is measured (0: the paper's tracked mesh as it is; see
-    /// `smooth_displacement`). Default 10: on the small TAV TEE phantom the mean areal
-    /// error against the truth falls from +19 to +5 points and the effective from +16 to
-    /// −3 points, while the tracked surface stays as close to the true one (0.83 → 0.84 mm).
-    pub tracked_smoothing_iterations: usize,
+    /// Smoothing length (mm) of the φ3 correction (tracked − FE last frame) over the mesh
+    /// before strain is measured; 0 keeps the paper's tracked mesh as it is (see
+    /// `smooth_displacement`, which turns the length into (L / mean edge)² Jacobi steps, so the
+    /// result does not depend on the mesh resolution). Default 4.5 mm: on the small TAV TEE
+    /// phantom (1.5 mm edges) the mean areal error against the truth falls from +19 to +5
+    /// points and the effective from +16 to −3 points, while the tracked surface stays as
+    /// close to the true one (0.83 → 0.84 mm).
+    pub tracked_smoothing_mm: f64,
 }
 
 impl Default for PipelineParams {
@@ -161,7 +163,7 @@ impl Default for PipelineParams {
             binary: RegistrationSettings::for_binary(),
             synthetic: RegistrationSettings::default(),
             label_sigma_vox: 0.2,
-            tracked_smoothing_iterations: 10,
+            tracked_smoothing_mm: 4.5,
         }
     }
 }
@@ -211,6 +213,12 @@ impl PipelineParams {
             if !(sigma_mm.is_finite() && sigma_mm > 0.0) {
                 return bad("prior.sigma_mm", format!("{sigma_mm}: expected a finite positive width (mm)"));
             }
+        }
+        if !(self.tracked_smoothing_mm.is_finite() && self.tracked_smoothing_mm >= 0.0) {
+            return bad(
+                "tracked_smoothing_mm",
+                format!("{}: expected a finite length ≥ 0 (mm)", self.tracked_smoothing_mm),
+            );
         }
         if !(self.label_sigma_vox.is_finite() && self.label_sigma_vox >= 0.0) {
             return bad("label_sigma_vox", format!("{}: expected a finite value ≥ 0", self.label_sigma_vox));

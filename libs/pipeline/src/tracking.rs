@@ -94,7 +94,8 @@ pub fn track_with_prior(
         let chain = Chain::new(whole).map_err(PipelineError::transform("propagation"))?;
         let proposed = propagate_labels(inputs.open_segmentation, &chain, grid, params.label_sigma_vox);
         let moved = vt_transform::move_mesh(fe.last(), &phi3.push_forward_chain()?);
-        let tracked = smooth_displacement(fe.last(), &moved, params.tracked_smoothing_iterations);
+        let iterations = smoothing_iterations(fe.last(), params.tracked_smoothing_mm);
+        let tracked = smooth_displacement(fe.last(), &moved, iterations);
         Ok::<_, PipelineError>((proposed, tracked))
     })?;
     Ok(Tracking { prior, synthetic, phi3, proposed, tracked })
@@ -110,6 +111,23 @@ pub fn track(
 ) -> Result<Tracking, PipelineError> {
     let prior = timings.step("fe_prior", "FE prior", observer, || fe_prior(inputs, fe, params, observer))?;
     track_with_prior(inputs, fe, prior, params, timings, observer)
+}
+
+/// Jacobi steps that smooth over `length_mm` on `mesh`: a step spreads a vertex's value over
+/// about one edge, and n steps over √n edges, so n = (length / mean edge)².
+pub fn smoothing_iterations(mesh: &TriMesh, length_mm: f64) -> usize {
+    let mut sum = 0.0;
+    for t in &mesh.triangles {
+        for k in 0..3 {
+            sum += (mesh.vertices[t[k] as usize] - mesh.vertices[t[(k + 1) % 3] as usize]).norm();
+        }
+    }
+    let edge = sum / (3 * mesh.triangles.len()).max(1) as f64;
+    if edge > 0.0 {
+        ((length_mm / edge).powi(2)).round() as usize
+    } else {
+        0
+    }
 }
 
 /// `moved` with its displacement from `reference` (same vertex order) smoothed over the
@@ -170,6 +188,15 @@ mod tests {
             })
             .collect();
         TriMesh::new(vertices, triangles, 1).unwrap()
+    }
+
+    #[test]
+    fn smoothing_iterations_follow_the_length_in_edges() {
+        // Every triangle of the grid has two unit edges and a √2 diagonal: mean edge (2 + √2)/3.
+        let edge = (2.0 + 2f64.sqrt()) / 3.0;
+        assert_eq!(smoothing_iterations(&grid(8), 4.5), (4.5 / edge).powi(2).round() as usize);
+        assert_eq!(smoothing_iterations(&grid(8), 4.5), 16);
+        assert_eq!(smoothing_iterations(&grid(8), 0.0), 0);
     }
 
     #[test]
