@@ -7,14 +7,8 @@ use std::process::{Command, Output};
 
 use vt_volume::{Geometry, GrayVolume, LabelVolume, VoxelType};
 
-fn valvetrack(args: &[&dyn AsRef<std::ffi::OsStr>]) -> Output {
-    let mut cmd = Command::new(env!("CARGO_BIN_EXE_valvetrack"));
-    cmd.arg("--quiet");
-    for a in args {
-        cmd.arg(a);
-    }
-    cmd.output().expect("the valvetrack binary runs")
-}
+mod common;
+use common::valvetrack;
 
 /// Asserts a clean failure: exit code 1, no panic, and every `needle` in stderr.
 fn assert_clear_error(out: &Output, needles: &[&str]) {

@@ -3,16 +3,9 @@
 
 use std::fs;
 use std::path::Path;
-use std::process::{Command, Output};
 
-fn valvetrack(args: &[&dyn AsRef<std::ffi::OsStr>]) -> Output {
-    let mut cmd = Command::new(env!("CARGO_BIN_EXE_valvetrack"));
-    cmd.arg("--quiet");
-    for a in args {
-        cmd.arg(a);
-    }
-    cmd.output().expect("the valvetrack binary runs")
-}
+mod common;
+use common::valvetrack;
 
 fn strain(areal: f64) -> String {
     let stat = |m: f64| format!("{{\"mean\": {m}, \"min\": {}, \"max\": {}}}", m - 0.1, m + 0.2);

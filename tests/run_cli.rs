@@ -4,16 +4,10 @@
 
 use std::fs;
 use std::path::Path;
-use std::process::{Command, Output};
+use std::process::Output;
 
-fn valvetrack(args: &[&dyn AsRef<std::ffi::OsStr>]) -> Output {
-    let mut cmd = Command::new(env!("CARGO_BIN_EXE_valvetrack"));
-    cmd.arg("--quiet");
-    for a in args {
-        cmd.arg(a);
-    }
-    cmd.output().expect("the valvetrack binary runs")
-}
+mod common;
+use common::valvetrack;
 
 fn ok(run: &Output) -> String {
     let stdout = String::from_utf8_lossy(&run.stdout).to_string();

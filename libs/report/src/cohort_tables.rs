@@ -134,17 +134,7 @@ fn table4_markdown(c: &Cohort) -> String {
             ]);
         }
     }
-    let header = [
-        "Case",
-        "Valve type / Modality",
-        "Mode",
-        "Direct MD (mm)",
-        "Proposed MD (mm)",
-        "Mean effective strain (%) (min & max)",
-        "Mean areal strain (%) (min & max)",
-        "Mean GL magnitude (%) (min & max)",
-        "Errors",
-    ];
+    let header: Vec<&str> = crate::markdown::TABLE4_COLUMNS.into_iter().chain(["Errors"]).collect();
     md.push_str(&table(&header, &[false, false, false, true, true, true, true, true, false], &rows));
     md.push_str("\nThe paper's representative cases, for scale:\n\n");
     let rows: Vec<Vec<String>> = paper::TABLE4

@@ -64,6 +64,18 @@ pub fn case_markdown(r: &CaseReport) -> String {
 }
 
 /// Writes [`case_markdown`] to `path` (report.md), atomically.
+/// The columns of the paper's Table 4 (per-case rows), shared by report.md and cohort.md.
+pub(crate) const TABLE4_COLUMNS: [&str; 8] = [
+    "Case",
+    "Valve type / Modality",
+    "Mode",
+    "Direct MD (mm)",
+    "Proposed MD (mm)",
+    "Mean effective strain (%) (min & max)",
+    "Mean areal strain (%) (min & max)",
+    "Mean GL magnitude (%) (min & max)",
+];
+
 pub fn write_case_markdown(path: &Path, r: &CaseReport) -> Result<(), ReportError> {
     vt_atomic_file::write_bytes(path, case_markdown(r).as_bytes())
         .map_err(|source| ReportError::Io { path: path.to_path_buf(), source })
@@ -110,16 +122,7 @@ fn table4_section(r: &CaseReport) -> String {
             stat_pct_paper(&all.gl_magnitude),
         ]);
     }
-    let header = [
-        "Case",
-        "Valve type / Modality",
-        "Mode",
-        "Direct MD (mm)",
-        "Proposed MD (mm)",
-        "Mean effective strain (%) (min & max)",
-        "Mean areal strain (%) (min & max)",
-        "Mean GL magnitude (%) (min & max)",
-    ];
+    let header = TABLE4_COLUMNS;
     md.push_str(&table(&header, &[false, false, false, true, true, true, true, true], &rows));
     md.push('\n');
     md
