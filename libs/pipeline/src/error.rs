@@ -40,6 +40,9 @@ pub enum PipelineError {
     /// The FE closure failed; `summary` tells how far it got when it ran at all.
     #[error("FE closure: {message}")]
     Fe { message: String, summary: Option<vt_report::FeSummary> },
+    /// The tracking ran but its result cannot be right (it is not used for strain or scores).
+    #[error("tracking result rejected: {0}")]
+    ImplausibleTracking(String),
     #[error("{step}: {source}")]
     Mesh { step: &'static str, source: vt_mesh::MeshError },
     #[error("{step}: {source}")]

@@ -9,6 +9,7 @@ use std::time::Instant;
 use nalgebra::Point3;
 use vt_case::Case;
 use vt_medial::MedialSurface;
+use vt_mesh::TriMesh;
 use vt_observe::Observer;
 use vt_report::{CaseReport, SegmentationScores, StepError};
 use vt_volume::{GrayVolume, LabelVolume};
@@ -136,6 +137,76 @@ fn check_overlap(
     })
 }
 
+/// The tracked surface's median area ratio to the open surface must lie in this range:
+/// leaflets stretch by tens of percent on closure, never by factors of four.
+const PLAUSIBLE_AREA_RATIO: (f64, f64) = (0.25, 4.0);
+
+/// Rejects a tracking that has collapsed or exploded (a registration that diverged): a
+/// leaflet missing from the proposed segmentation, or a tracked mesh whose median triangle
+/// area ratio to the open mesh is outside [`PLAUSIBLE_AREA_RATIO`] or not finite. Such a
+/// result would give strains of thousands of percent, silently.
+fn check_tracking(t: &Tracking, open: &TriMesh, labels: &BTreeMap<String, u16>) -> Result<(), PipelineError> {
+    let missing = missing_leaflets(&t.proposed, labels);
+    if !missing.is_empty() {
+        return Err(PipelineError::ImplausibleTracking(format!(
+            "leaflet(s) {} missing from the proposed closed segmentation",
+            missing.join(", ")
+        )));
+    }
+    let median = median_area_ratio(open, &t.tracked);
+    let (lo, hi) = PLAUSIBLE_AREA_RATIO;
+    if !(median >= lo && median <= hi) {
+        return Err(PipelineError::ImplausibleTracking(format!(
+            "the tracked mesh's median triangle area is {median:.3} × the open one (expected {lo}–{hi})"
+        )));
+    }
+    Ok(())
+}
+
+/// Names of the leaflets whose label has no voxel in `segmentation`.
+fn missing_leaflets<'a>(segmentation: &LabelVolume, labels: &'a BTreeMap<String, u16>) -> Vec<&'a str> {
+    let mut present = vec![false; u16::MAX as usize + 1];
+    for &v in segmentation.data() {
+        present[v as usize] = true;
+    }
+    labels.iter().filter(|(_, &l)| !present[l as usize]).map(|(n, _)| n.as_str()).collect()
+}
+
+/// Median over triangles of area(moved) / area(reference) (same triangles); NaN when empty.
+fn median_area_ratio(reference: &TriMesh, moved: &TriMesh) -> f64 {
+    let area = |m: &TriMesh, tri: &[u32; 3]| {
+        let [a, b, c] = tri.map(|v| m.vertices[v as usize]);
+        0.5 * (b - a).cross(&(c - a)).norm()
+    };
+    let mut ratios: Vec<f64> = reference.triangles.iter().map(|tri| area(moved, tri) / area(reference, tri)).collect();
+    ratios.sort_by(f64::total_cmp);
+    ratios.get(ratios.len() / 2).copied().unwrap_or(f64::NAN)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::Point3;
+    use vt_volume::{Geometry, Volume};
+
+    #[test]
+    fn plausibility_checks_find_missing_leaflets_and_area_blow_ups() {
+        let grid = Geometry::new([4, 1, 1], [1.0; 3], [0.0; 3]).unwrap();
+        let seg: LabelVolume = Volume::from_vec(grid, vec![0, 1, 3, 3]).unwrap();
+        let labels: BTreeMap<String, u16> = [("L", 1), ("R", 2), ("N", 3)].map(|(n, l)| (n.to_string(), l)).into();
+        assert_eq!(missing_leaflets(&seg, &labels), ["R"]);
+        let open = TriMesh::new(
+            vec![Point3::new(0.0, 0.0, 0.0), Point3::new(1.0, 0.0, 0.0), Point3::new(0.0, 1.0, 0.0)],
+            vec![[0, 1, 2]],
+            1,
+        )
+        .unwrap();
+        let mut moved = open.clone();
+        moved.vertices[1].x = 3.0; // stretched 3× along x: area ratio 3
+        assert!((median_area_ratio(&open, &moved) - 3.0).abs() < 1e-12);
+    }
+}
+
 /// Keeps the value of a step that worked; records the error of one that did not.
 fn attempt<T>(errors: &mut Vec<StepError>, step: &str, result: Result<T, PipelineError>) -> Option<T> {
     match result {
@@ -241,7 +312,8 @@ pub fn run_inputs(
                 open_mesh: &m.mesh,
                 thickness_mm: inputs.thickness_mm,
             };
-            let result = track(&tracking_inputs, f, params, timings, observer);
+            let result = track(&tracking_inputs, f, params, timings, observer)
+                .and_then(|t| check_tracking(&t, &m.mesh, &inputs.labels).map(|()| t));
             attempt(&mut errors, "tracking", result)
         }
         _ => None,
