@@ -183,30 +183,6 @@ fn median_area_ratio(reference: &TriMesh, moved: &TriMesh) -> f64 {
     ratios.get(ratios.len() / 2).copied().unwrap_or(f64::NAN)
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use nalgebra::Point3;
-    use vt_volume::{Geometry, Volume};
-
-    #[test]
-    fn plausibility_checks_find_missing_leaflets_and_area_blow_ups() {
-        let grid = Geometry::new([4, 1, 1], [1.0; 3], [0.0; 3]).unwrap();
-        let seg: LabelVolume = Volume::from_vec(grid, vec![0, 1, 3, 3]).unwrap();
-        let labels: BTreeMap<String, u16> = [("L", 1), ("R", 2), ("N", 3)].map(|(n, l)| (n.to_string(), l)).into();
-        assert_eq!(missing_leaflets(&seg, &labels), ["R"]);
-        let open = TriMesh::new(
-            vec![Point3::new(0.0, 0.0, 0.0), Point3::new(1.0, 0.0, 0.0), Point3::new(0.0, 1.0, 0.0)],
-            vec![[0, 1, 2]],
-            1,
-        )
-        .unwrap();
-        let mut moved = open.clone();
-        moved.vertices[1].x = 3.0; // stretched 3× along x: area ratio 3
-        assert!((median_area_ratio(&open, &moved) - 3.0).abs() < 1e-12);
-    }
-}
-
 /// Keeps the value of a step that worked; records the error of one that did not.
 fn attempt<T>(errors: &mut Vec<StepError>, step: &str, result: Result<T, PipelineError>) -> Option<T> {
     match result {
@@ -414,5 +390,29 @@ fn evaluate(
             Ok((Some(evaluation), Some(evaluation.direct)))
         }
         None => Ok((None, Some(segmentation_scores(manual, &direct_seg, &inputs.labels, "evaluation (direct)")?))),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::Point3;
+    use vt_volume::{Geometry, Volume};
+
+    #[test]
+    fn plausibility_checks_find_missing_leaflets_and_area_blow_ups() {
+        let grid = Geometry::new([4, 1, 1], [1.0; 3], [0.0; 3]).unwrap();
+        let seg: LabelVolume = Volume::from_vec(grid, vec![0, 1, 3, 3]).unwrap();
+        let labels: BTreeMap<String, u16> = [("L", 1), ("R", 2), ("N", 3)].map(|(n, l)| (n.to_string(), l)).into();
+        assert_eq!(missing_leaflets(&seg, &labels), ["R"]);
+        let open = TriMesh::new(
+            vec![Point3::new(0.0, 0.0, 0.0), Point3::new(1.0, 0.0, 0.0), Point3::new(0.0, 1.0, 0.0)],
+            vec![[0, 1, 2]],
+            1,
+        )
+        .unwrap();
+        let mut moved = open.clone();
+        moved.vertices[1].x = 3.0; // stretched 3× along x: area ratio 3
+        assert!((median_area_ratio(&open, &moved) - 3.0).abs() < 1e-12);
     }
 }
