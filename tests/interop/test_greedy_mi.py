@@ -31,16 +31,23 @@ def moved(matrix, points):
 def test_mi_affine_matches_greedys(tav_case, tmp_path, metric):
     fixed, moving = tav_case / "closed.nii.gz", tav_case / "open.nii.gz"
     cmd = "-d 3 -a -dof 12 -ia-image-centers -n 100x50x10 -m {} -i " + f"{fixed} {moving} -o"
-    # A fixed seed: unseeded, Greedy's MI affine occasionally diverges on this pair (its jitter).
-    Greedy3D().execute(f"{cmd.format('MI')} {tmp_path / 'g.mat'} -seed 1")
-    run("greedy", *cmd.format(metric).split(), tmp_path / "v.mat")
-    g, v = np.loadtxt(tmp_path / "g.mat"), np.loadtxt(tmp_path / "v.mat")
-    assert g.shape == v.shape == (4, 4) and np.array_equal(v[3], [0, 0, 0, 1])
     # Compared where it matters: the leaflets (the closed mid-surface, fixed space).
     points = mesh_points(tav_case / "truth" / "closed_midsurface.vtk")
+    # Greedy's MI affine sometimes diverges on this pair (its random jitter; seen with -seed 1
+    # too, where its threads still change the sampling): the leaflets then fly hundreds of mm.
+    # The pair's true motion is a few mm, so a Greedy run moving them more than 20 mm on
+    # average is its known failure; try the next seed (at most three).
+    for seed in (1, 2, 3):
+        Greedy3D().execute(f"{cmd.format('MI')} {tmp_path / 'g.mat'} -seed {seed}")
+        g = np.loadtxt(tmp_path / "g.mat")
+        travel = np.linalg.norm(moved(g, points) - points, axis=1)
+        if travel.mean() < 20.0:
+            break
+    run("greedy", *cmd.format(metric).split(), tmp_path / "v.mat")
+    v = np.loadtxt(tmp_path / "v.mat")
+    assert g.shape == v.shape == (4, 4) and np.array_equal(v[3], [0, 0, 0, 1])
     apart = np.linalg.norm(moved(v, points) - moved(g, points), axis=1)
-    travel = np.linalg.norm(moved(g, points) - points, axis=1)
     # Voxels are 0.75 mm; Greedy's own result moves the leaflets by several mm.
-    assert travel.mean() > 2.0, travel.mean()
+    assert 2.0 < travel.mean() < 20.0, travel.mean()
     assert apart.mean() < 0.4 and apart.max() < 0.8, (apart.mean(), apart.max())
     assert apart.mean() < 0.1 * travel.mean(), (apart.mean(), travel.mean())
