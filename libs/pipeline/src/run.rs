@@ -322,6 +322,7 @@ pub fn run_inputs(
         modality: case.manifest.modality.as_str().to_string(),
         valvetrack_version: env!("CARGO_PKG_VERSION").to_string(),
         parameters_hash: params.hash()?,
+        direct_segmentation: if segmentation.is_none() { direct_scores } else { None },
         segmentation,
         strain: strain.as_ref().map(|s| s.report.clone()),
         fe: fe_summary,

@@ -63,6 +63,15 @@ fn a_failing_fe_is_reported_and_the_direct_result_is_kept() {
     let text = std::fs::read_to_string(out.path().join("report.json")).unwrap();
     let back: vt_report::CaseReport = serde_json::from_str(&text).unwrap();
     assert_eq!(back.errors, report.errors);
+    assert_eq!(back.direct_segmentation, Some(direct), "report.json keeps the direct scores");
+    let md = std::fs::read_to_string(out.path().join("report.md")).unwrap();
+    assert!(
+        md.contains(&format!(
+            "Direct registration only (the FE-augmented tracking failed, see Errors): MSD {:.2} mm",
+            direct.msd_mm
+        )),
+        "{md}"
+    );
 }
 
 #[test]

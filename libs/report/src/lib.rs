@@ -73,6 +73,10 @@ pub struct CaseReport {
     /// Present when a closed manual segmentation was given.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub segmentation: Option<SegmentationEvaluation>,
+    /// The direct segmentation's scores when a manual segmentation was given but the
+    /// proposed one could not be evaluated (its tracking failed); absent otherwise.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub direct_segmentation: Option<SegmentationScores>,
     /// Present when the FE-augmented tracking ran to the end (absent when it failed:
     /// then `errors` says why and the direct result is still reported).
     #[serde(default, skip_serializing_if = "Option::is_none")]

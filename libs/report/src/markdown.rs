@@ -32,6 +32,14 @@ pub fn case_markdown(r: &CaseReport) -> String {
     md.push_str("*exact*: F = F2·F1 from open to tracked closed; *paper*: E_FE + E_2D summed as in the paper.\n\n");
     if let Some(seg) = &r.segmentation {
         md.push_str(&segmentation_section(seg));
+    } else if let Some(direct) = &r.direct_segmentation {
+        md.push_str(&format!(
+            "## Segmentation tracking (paper Table 3)\n\nDirect registration only (the FE-augmented tracking \
+             failed, see Errors): MSD {} mm, HD95 {} mm, Dice {}.\n\n",
+            mm(direct.msd_mm),
+            mm(direct.hd95_mm),
+            fixed(direct.dice, 3)
+        ));
     }
     md.push_str(&table4_section(r));
     if let Some(strain) = &r.strain {

@@ -39,6 +39,7 @@ pub fn report(case_id: &str, group: &str, modality: &str, msd: Option<(f64, f64)
         valvetrack_version: "0.1.0".into(),
         parameters_hash: "abc123".into(),
         segmentation,
+        direct_segmentation: None,
         strain: Some(StrainReport { exact, paper }),
         fe: Some(FeSummary {
             converged: true,
