@@ -57,9 +57,9 @@ fn run_one(manifest: &Path, params: &vt_pipeline::PipelineParams, out: &Path) ->
     let run = || -> Result<vt_report::CaseReport> {
         let (case, _warnings) = vt_case::Case::load(manifest)?;
         let dir = out.join("cases").join(&case.manifest.case_id);
-        let outcome = vt_pipeline::run_case(&case, params, &vt_observe::Silent)?;
-        vt_pipeline::write_outputs(&outcome, &dir).with_context(|| format!("writing {}", dir.display()))?;
-        vt_report::read_report(&dir.join("report.json")).map_err(Into::into)
+        let mut outcome = vt_pipeline::run_case(&case, params, &vt_observe::Silent)?;
+        vt_pipeline::write_outputs(&mut outcome, &dir).with_context(|| format!("writing {}", dir.display()))?;
+        Ok(outcome.report)
     };
     run().map_err(failure)
 }

@@ -98,11 +98,7 @@ pub fn deformable(
         .with_context(|| format!("deformable registration of {} to {}", moving.display(), fixed.display()))?;
     vt_transform::write_warp(outputs.warp, &result.warp)?;
     if let Some(path) = outputs.inverse {
-        let inverse = match result.inverse {
-            Some(inv) => inv,
-            None => result.warp.inverse(result.warp.geometry(), &vt_transform::InverseOptions::default())?.0,
-        };
-        vt_transform::write_warp(path, &inverse)?;
+        vt_transform::write_warp(path, &result.inverse_warp()?)?;
     }
     Ok(result.warp)
 }

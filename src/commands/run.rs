@@ -67,9 +67,9 @@ pub fn run(args: Args, observer: &dyn Observer) -> Result<()> {
     for w in &warnings {
         eprintln!("warning: {w}");
     }
-    let outcome = vt_pipeline::run_case(&case, &params, observer)
+    let mut outcome = vt_pipeline::run_case(&case, &params, observer)
         .with_context(|| format!("running the pipeline on {}", manifest.display()))?;
-    vt_pipeline::write_outputs(&outcome, &args.out).with_context(|| format!("writing {}", args.out.display()))?;
+    vt_pipeline::write_outputs(&mut outcome, &args.out).with_context(|| format!("writing {}", args.out.display()))?;
     print_summary(&outcome.report);
     println!("  written to {}", args.out.display());
     Ok(())

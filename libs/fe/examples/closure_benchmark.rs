@@ -14,7 +14,6 @@ use vt_fe::{
     closure_metrics, solve_dynamic, Constraints, ContactSettings, DynamicLoads, DynamicSettings, Integrator,
     ShellModel, ShellSettings, MMHG_IN_MPA,
 };
-use vt_mesh::BoundaryTag;
 use vt_observe::{Event, Observer};
 use vt_phantom::{Age, MotionSpec, Phantom, PhantomSpec, RadialDilation, ValveType};
 
@@ -67,13 +66,7 @@ fn run_one(radial_intervals: usize) -> Result<(), Box<dyn std::error::Error>> {
         ShellSettings { thickness: h, contact: Some(ContactSettings::for_thickness(h)), ..Default::default() };
     let start = Instant::now();
     let model = ShellModel::new(mesh, settings)?;
-    let annulus: Vec<Vector3<f64>> = mesh
-        .vertices
-        .iter()
-        .zip(&phantom.closed_valve_mesh.vertices)
-        .zip(&mesh.boundary)
-        .map(|((open, closed), b)| if *b == BoundaryTag::Attached { closed - open } else { Vector3::zeros() })
-        .collect();
+    let annulus = phantom.annulus_displacement();
     let ramp = 0.05;
     let ramped = Constraints::attached_ramped(&model, annulus)?;
     let constraints =

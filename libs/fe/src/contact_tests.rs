@@ -318,13 +318,7 @@ pub(crate) fn phantom_closure(
     let mesh = &phantom.open_valve_mesh;
     let h = phantom.thickness_mm;
     let model = ShellModel::new(mesh, ShellSettings { thickness: h, contact, ..Default::default() }).unwrap();
-    let annulus: Vec<Vector3<f64>> = mesh
-        .vertices
-        .iter()
-        .zip(&phantom.closed_valve_mesh.vertices)
-        .zip(&mesh.boundary)
-        .map(|((open, closed), b)| if *b == BoundaryTag::Attached { closed - open } else { Vector3::zeros() })
-        .collect();
+    let annulus = phantom.annulus_displacement();
     let ramp = 0.05;
     let constraints = Constraints::attached_ramped(&model, annulus).unwrap();
     let constraints = Constraints {

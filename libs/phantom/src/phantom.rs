@@ -60,6 +60,19 @@ pub struct Phantom {
 }
 
 impl Phantom {
+    /// The annulus motion in the valve frame: closed − open position of every attached
+    /// (hinge) vertex of the open valve mesh, zero elsewhere — the prescribed displacement
+    /// for an FE closure of the open mid-surface.
+    pub fn annulus_displacement(&self) -> Vec<Vector3<f64>> {
+        let (open, closed) = (&self.open_valve_mesh, &self.closed_valve_mesh);
+        open.vertices
+            .iter()
+            .zip(&closed.vertices)
+            .zip(&open.boundary)
+            .map(|((o, c), b)| if *b == vt_mesh::BoundaryTag::Attached { c - o } else { Vector3::zeros() })
+            .collect()
+    }
+
     pub fn build(spec: &PhantomSpec) -> Result<Self, PhantomError> {
         spec.params.validate()?;
         spec.motion.validate()?;

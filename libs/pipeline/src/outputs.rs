@@ -96,9 +96,10 @@ fn json<T: serde::Serialize>(value: &T, what: &Path) -> Result<Vec<u8>, Pipeline
 }
 
 /// Writes every artefact of `outcome` into `dir` (created if needed); `report.json` last,
-/// with the time spent writing as `timings_s.outputs` (also added to `total`).
+/// with the time spent writing as `timings_s.outputs` (also added to `total`), which is
+/// recorded in `outcome.report` too, so the report in memory is the one on disk.
 /// Returns the paths written.
-pub fn write_outputs(outcome: &CaseOutcome, dir: &Path) -> Result<Vec<PathBuf>, PipelineError> {
+pub fn write_outputs(outcome: &mut CaseOutcome, dir: &Path) -> Result<Vec<PathBuf>, PipelineError> {
     let start = Instant::now();
     for d in [dir.to_path_buf(), dir.join("transforms")] {
         std::fs::create_dir_all(&d).map_err(|source| PipelineError::Io { path: d.clone(), source })?;
@@ -138,15 +139,15 @@ pub fn write_outputs(outcome: &CaseOutcome, dir: &Path) -> Result<Vec<PathBuf>, 
         w.mesh("tracked_closed.vtk", &t.tracked)?;
     }
     write_figures(&mut w, outcome)?;
-    let mut report = outcome.report.clone();
+    let report = &mut outcome.report;
     let spent = start.elapsed().as_secs_f64();
     report.timings_s.insert("outputs".into(), spent);
     if let Some(total) = report.timings_s.get_mut("total") {
         *total += spent;
     }
     let report_path = w.path("report.json");
-    w.bytes("report.json", &json(&report, &report_path)?)?;
-    let md = vt_report::case_markdown(&report);
+    w.bytes("report.json", &json(report, &report_path)?)?;
+    let md = vt_report::case_markdown(report);
     w.bytes("report.md", md.as_bytes())?;
     Ok(w.written)
 }

@@ -96,8 +96,7 @@ pub fn extension_field(
         .into_par_iter()
         .with_min_len(256)
         .map(|n| {
-            let [i, j, k] = grid.ijk(n);
-            let x = grid.voxel_to_world(&Point3::new(i as f64, j as f64, k as f64));
+            let x = grid.index_to_world(n);
             let Some((t, d, _)) = locator.nearest(&x, reach) else { return Vector3::zeros() };
             let leaflet = locator.leaflet(t);
             let (mut sum, mut weight) = (Vector3::zeros(), 0.0);

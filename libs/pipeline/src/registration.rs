@@ -8,7 +8,7 @@ use std::sync::Arc;
 
 use vt_observe::Observer;
 use vt_registration::DeformableInputs;
-use vt_transform::{Affine, Chain, DisplacementField, InverseOptions, Transform};
+use vt_transform::{Affine, Chain, DisplacementField, Transform};
 use vt_volume::{Geometry, GrayVolume, LabelVolume, Sigma};
 
 use crate::{PipelineError, RegistrationSettings};
@@ -61,16 +61,7 @@ pub fn register_pair(
     let inputs = DeformableInputs { fixed, moving, affine: Some(&affine), fixed_mask: None, moving_mask: None };
     let result = vt_registration::register_deformable(&inputs, &settings.deformable, observer)
         .map_err(PipelineError::registration(step))?;
-    let inverse = match result.inverse {
-        Some(inverse) => inverse,
-        None => {
-            result
-                .warp
-                .inverse(result.warp.geometry(), &InverseOptions::default())
-                .map_err(PipelineError::transform(step))?
-                .0
-        }
-    };
+    let inverse = result.inverse_warp().map_err(PipelineError::registration(step))?;
     Ok(Registration { affine, warp: Arc::new(result.warp), inverse_warp: Arc::new(inverse) })
 }
 

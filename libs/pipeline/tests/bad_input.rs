@@ -45,8 +45,8 @@ fn a_failing_fe_is_reported_and_the_direct_result_is_kept() {
     let mut params = quick_params();
     params.fe.max_iterations = 1;
     params.fe.max_retries = 0;
-    let outcome = run_case(&case, &params, &vt_observe::Silent).unwrap();
-    let report = &outcome.report;
+    let mut outcome = run_case(&case, &params, &vt_observe::Silent).unwrap();
+    let report = outcome.report.clone();
     assert_eq!(report.errors.len(), 1, "{:?}", report.errors);
     assert_eq!(report.errors[0].step, "fe");
     assert!(report.errors[0].message.contains("FE closure"), "{}", report.errors[0].message);
@@ -57,7 +57,7 @@ fn a_failing_fe_is_reported_and_the_direct_result_is_kept() {
     assert!(direct.msd_mm > 0.0 && direct.msd_mm < 10.0 && direct.dice > 0.0);
     assert!(outcome.direct.segmentation.data().iter().any(|&v| v != 0));
     let out = tempfile::tempdir().unwrap();
-    let written = vt_pipeline::write_outputs(&outcome, out.path()).unwrap();
+    let written = vt_pipeline::write_outputs(&mut outcome, out.path()).unwrap();
     assert!(written.iter().any(|p| p.ends_with("segmentation_direct.nii.gz")));
     assert!(!out.path().join("segmentation_proposed.nii.gz").exists());
     let text = std::fs::read_to_string(out.path().join("report.json")).unwrap();

@@ -44,7 +44,7 @@ fn print_report(r: &vt_report::CaseReport) {
 #[test]
 fn tav_tee_proposed_beats_direct_against_the_truth() {
     let (_dir, case) = make_case(ValveType::Tav, Age::Adult, Modality::Tee, 1);
-    let outcome = vt_pipeline::run_case(&case, &test_params(), &vt_observe::Silent).unwrap();
+    let mut outcome = vt_pipeline::run_case(&case, &test_params(), &vt_observe::Silent).unwrap();
     let r = &outcome.report;
     assert!(r.errors.is_empty(), "{:?}", r.errors);
     print_report(r);
@@ -65,7 +65,7 @@ fn tav_tee_proposed_beats_direct_against_the_truth() {
         assert!(worst < 1e-9, "{name}: paper and exact differ by {worst}");
     }
     let out = tempfile::tempdir().unwrap();
-    vt_pipeline::write_outputs(&outcome, out.path()).unwrap();
+    vt_pipeline::write_outputs(&mut outcome, out.path()).unwrap();
     for name in ["report.json", "open_medial.vtk", "fe_frame_0.vtk", "fe_frame_2.vtk", "tracked_closed.vtk"] {
         assert!(out.path().join(name).is_file(), "{name}");
     }

@@ -74,8 +74,7 @@ fn main() {
         let cpu = cpu_seconds() - cpu_start;
         let err: f64 = (0..g.len())
             .map(|n| {
-                let [i, j, k] = g.ijk(n);
-                let x = g.voxel_to_world(&Point3::new(i as f64, j as f64, k as f64));
+                let x = g.index_to_world(n);
                 (result.warp.data()[n] - warp(&x)).norm()
             })
             .sum::<f64>()

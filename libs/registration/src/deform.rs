@@ -42,6 +42,17 @@ pub struct DeformableResult {
     pub levels: Vec<LevelReport>,
 }
 
+impl DeformableResult {
+    /// φ⁻¹: the velocity modes' exact inverse, or in greedy mode the fixed-point inverse of
+    /// the warp (vt-transform's `inverse` with its default options), on the warp's grid.
+    pub fn inverse_warp(&self) -> Result<DisplacementField, RegistrationError> {
+        match &self.inverse {
+            Some(inverse) => Ok(inverse.clone()),
+            None => Ok(self.warp.inverse(self.warp.geometry(), &vt_transform::InverseOptions::default())?.0),
+        }
+    }
+}
+
 /// One pyramid level: fixed, moving (already in fixed space), masks, all on `geometry`.
 struct DeformLevel {
     geometry: Geometry,
@@ -59,8 +70,7 @@ fn to_fixed_space(moving: &GrayVolume, fixed: &Geometry, affine: &Affine) -> Res
         .into_par_iter()
         .with_min_len(256)
         .map(|n| {
-            let [i, j, k] = fixed.ijk(n);
-            let x = fixed.voxel_to_world(&Point3::new(i as f64, j as f64, k as f64));
+            let x = fixed.index_to_world(n);
             moving.sample_linear(&affine.apply(&x), 0.0)
         })
         .collect();

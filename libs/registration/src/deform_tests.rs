@@ -43,8 +43,7 @@ fn mean_error_voxels(warp: &DisplacementField, amplitude: f64) -> f64 {
     let g = warp.geometry();
     let (mut sum, mut count) = (0.0, 0.0);
     for n in 0..g.len() {
-        let [i, j, k] = g.ijk(n);
-        let x = g.voxel_to_world(&Point3::new(i as f64, j as f64, k as f64));
+        let x = g.index_to_world(n);
         if inside(&x) {
             let e = warp.data()[n] - true_warp(&x, amplitude);
             sum += Vector3::new(e.x / g.spacing.x, e.y / g.spacing.y, e.z / g.spacing.z).norm();

@@ -132,6 +132,12 @@ impl Geometry {
 
     /// Continuous voxel coordinates of a world point.
     #[inline]
+    /// World (RAS mm) position of the voxel centre with linear index `index`.
+    pub fn index_to_world(&self, index: usize) -> Point3<f64> {
+        let [i, j, k] = self.ijk(index);
+        self.voxel_to_world(&Point3::new(i as f64, j as f64, k as f64))
+    }
+
     pub fn world_to_voxel(&self, world: &Point3<f64>) -> Point3<f64> {
         let d = world.coords - self.origin;
         let local = self.direction.transpose() * d;

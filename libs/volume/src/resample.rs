@@ -51,8 +51,7 @@ mod tests {
     fn linear_field(g: &Geometry) -> GrayVolume {
         let data = (0..g.len())
             .map(|n| {
-                let [i, j, k] = g.ijk(n);
-                let w = g.voxel_to_world(&Point3::new(i as f64, j as f64, k as f64));
+                let w = g.index_to_world(n);
                 (w.x + 2.0 * w.y - w.z) as f32
             })
             .collect();
@@ -68,8 +67,7 @@ mod tests {
         let out = resample_linear(&src, &target, -1000.0);
         let mut inside = 0;
         for n in 0..target.len() {
-            let [i, j, k] = target.ijk(n);
-            let w = target.voxel_to_world(&Point3::new(i as f64, j as f64, k as f64));
+            let w = target.index_to_world(n);
             let v = out.data()[n];
             if v != -1000.0 {
                 inside += 1;

@@ -88,8 +88,7 @@ mod tests {
         let g = Geometry::with_direction([6, 5, 4], [0.5, 1.0, 1.5], [3.0, -2.0, 1.0], r).unwrap();
         let data = (0..g.len())
             .map(|n| {
-                let [i, j, k] = g.ijk(n);
-                let w = g.voxel_to_world(&Point3::new(i as f64, j as f64, k as f64));
+                let w = g.index_to_world(n);
                 (2.0 * w.x - 3.0 * w.y + 0.5 * w.z + 7.0) as f32
             })
             .collect();

@@ -29,8 +29,7 @@ fn closed_oriented_euler(s: &IsoSurface) -> i64 {
 fn sphere_labels(g: Geometry, center: Point3<f64>, radius: f64, label: u16) -> LabelVolume {
     let data = (0..g.len())
         .map(|n| {
-            let [i, j, k] = g.ijk(n);
-            let w = g.voxel_to_world(&Point3::new(i as f64, j as f64, k as f64));
+            let w = g.index_to_world(n);
             if (w - center).norm() <= radius {
                 label
             } else if w.x > center.x + radius + 2.0 {

@@ -1,6 +1,5 @@
 //! Tissue fractions of an anatomy on a voxel grid, shared by both modalities.
 
-use nalgebra::Point3;
 use rayon::prelude::*;
 use vt_volume::{Geometry, GrayVolume, LabelVolume};
 
@@ -83,8 +82,7 @@ fn sample(anatomies: &[&dyn Anatomy], grid: &Geometry) -> TissueVolumes {
     let voxels: Vec<VoxelTissue> = (0..grid.len())
         .into_par_iter()
         .map(|index| {
-            let [i, j, k] = grid.ijk(index);
-            let world = grid.voxel_to_world(&Point3::new(i as f64, j as f64, k as f64));
+            let world = grid.index_to_world(index);
             let mut v = VoxelTissue { fractions: [0.0; 4], normal: [0.0; 3], label: 0 };
             // Sequential over sub-frames in a fixed order: same bits on any thread count.
             for (n, anatomy) in anatomies.iter().enumerate() {
@@ -144,8 +142,7 @@ mod tests {
         let t = sample_tissue(&a, &g);
         let labels = t.leaflet_label_map(0.5);
         for idx in 0..g.len() {
-            let [i, j, k] = g.ijk(idx);
-            let x = g.voxel_to_world(&Point3::new(i as f64, j as f64, k as f64));
+            let x = g.index_to_world(idx);
             let radial = x.coords.xy().norm();
             if radial < a.radius - 0.3 {
                 let expected = if (x.y.abs() - 0.3).abs() < 1e-9 { 1.0 } else { 0.0 };

@@ -251,8 +251,7 @@ fn backscatter_power(tissue: &TissueVolumes, sector: &Sector, params: &TeeParams
     let power = (0..grid.len())
         .into_par_iter()
         .map(|idx| {
-            let [i, j, k] = grid.ijk(idx);
-            let x = grid.voxel_to_world(&Point3::new(i as f64, j as f64, k as f64));
+            let x = grid.index_to_world(idx);
             let n = tissue.leaflet_normal[idx];
             let dropout = if n == [0.0; 3] {
                 1.0
@@ -444,8 +443,7 @@ fn scan_convert(field: &[[f32; 2]], polar: &PolarGrid, psf: &BeamPsf, grid: &Geo
     let data = (0..grid.len())
         .into_par_iter()
         .map(|idx| {
-            let [i, j, k] = grid.ijk(idx);
-            let x = grid.voxel_to_world(&Point3::new(i as f64, j as f64, k as f64));
+            let x = grid.index_to_world(idx);
             let p = sector.beam_point(&x);
             if !sector.contains(&p) {
                 return 0.0;

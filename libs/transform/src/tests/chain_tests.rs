@@ -32,8 +32,7 @@ fn inverse_affine_undoes_affine_and_to_field_matches_apply() {
     let chain = Chain::new(vec![Transform::field(u), Transform::Affine(a)]).unwrap();
     let field = chain.to_field(&g);
     for n in [0, 17, 333, g.len() - 1] {
-        let [i, j, k] = g.ijk(n);
-        let x = g.voxel_to_world(&Point3::new(i as f64, j as f64, k as f64));
+        let x = g.index_to_world(n);
         assert!((field.apply(&x) - chain.apply(&x)).norm() < 1e-12);
     }
     assert_eq!(Chain::identity().apply(&p), p);

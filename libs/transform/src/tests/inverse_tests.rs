@@ -9,8 +9,7 @@ fn consistency(phi: &DisplacementField, psi: &DisplacementField, margin: f64) ->
     let g = phi.geometry();
     let (mut sum, mut max, mut count) = (0.0, 0.0f64, 0);
     for n in 0..g.len() {
-        let [i, j, k] = g.ijk(n);
-        let x = g.voxel_to_world(&Point3::new(i as f64, j as f64, k as f64));
+        let x = g.index_to_world(n);
         if !inside(g, &x, margin) {
             continue;
         }
