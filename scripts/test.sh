@@ -9,6 +9,12 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 root=$PWD
 
+# iproute2 (ip) and util-linux (unshare) make the private networks the DDS tests run in.
+if ! command -v ip >/dev/null || ! command -v unshare >/dev/null; then
+    echo "== installing iproute2 and util-linux"
+    apt-get update -qq && apt-get install -y -qq iproute2 util-linux
+fi
+
 venv=${VALVETRACK_VENV:-$root/.venv}
 req=tests/interop/requirements.txt
 stamp=$venv/.requirements.sha256
@@ -26,11 +32,27 @@ if ! cargo nextest --version >/dev/null 2>&1; then
 fi
 
 echo "== building"
+cargo fetch
 cargo build --workspace --bins
+cargo build -p vt-record --example record_sample
+cargo nextest run --workspace --no-run
 
-echo "== Rust tests"
-cargo nextest run --workspace --no-fail-fast
+# Every test runs inside a private network namespace (loopback only, multicast on lo): the
+# DDS nodes discover each other by multicast, and that must never leave through the
+# machine's real interfaces. Tests that need several hosts make further namespaces
+# inside this one (ip netns + veth). Needs root (or CAP_SYS_ADMIN + CAP_NET_ADMIN).
+in_private_network() {
+    unshare -n bash -c 'ip link set lo up && ip link set lo multicast on && ip route add 224.0.0.0/4 dev lo && exec "$@"' _ "$@"
+}
+if ! in_private_network true; then
+    echo "error: cannot make a private network namespace (unshare -n, ip from iproute2): run the tests as root" >&2
+    exit 1
+fi
+
+echo "== Rust tests (in a private network namespace)"
+in_private_network cargo nextest run --workspace --no-fail-fast
 
 echo "== interop tests against nibabel, SimpleITK, surface-distance, meshio, VTK, Greedy"
 export VALVETRACK_BIN="${CARGO_TARGET_DIR:-$root/target}/debug/valvetrack"
-"$venv/bin/python" -m pytest -q tests/interop
+export RECORD_SAMPLE_BIN="${CARGO_TARGET_DIR:-$root/target}/debug/examples/record_sample"
+in_private_network "$venv/bin/python" -m pytest -q tests/interop

@@ -43,6 +43,8 @@ enum Command {
     Simulate(commands::simulate::Args),
     Run(commands::run::Args),
     Cohort(commands::cohort::Args),
+    Launch(commands::launch::Args),
+    Audit(commands::audit::Args),
 }
 
 fn main() -> ExitCode {
@@ -60,6 +62,9 @@ fn main() -> ExitCode {
         Command::Simulate(a) => commands::simulate::run(a, &bars),
         Command::Run(a) => commands::run::run(a, &bars),
         Command::Cohort(a) => commands::cohort::run(a),
+        Command::Audit(a) => commands::audit::run(a),
+        // Its own exit codes: 1 a node failed, 2 a bad launch file.
+        Command::Launch(a) => return commands::launch::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

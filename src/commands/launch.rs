@@ -19,6 +19,9 @@ pub struct Args {
     /// Override a node parameter, `node.param=value` (value read by the parameter's type; lists as [a, b]).
     #[arg(long = "set", value_name = "NODE.PARAM=VALUE")]
     set: Vec<String>,
+    /// Run the graph in this namespace instead of the file's (each worker on a domain needs its own).
+    #[arg(long)]
+    namespace: Option<String>,
 }
 
 const EXIT_NODE_FAILED: u8 = 1;
@@ -45,6 +48,9 @@ pub fn run(args: Args) -> ExitCode {
 
 fn load(args: &Args) -> Result<LaunchFile, vt_launch::LaunchError> {
     let mut file = LaunchFile::load(&args.file)?;
+    if let Some(ns) = &args.namespace {
+        file.set_namespace(ns)?;
+    }
     for assignment in &args.set {
         file.apply_set(assignment)?;
     }

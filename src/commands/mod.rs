@@ -1,11 +1,13 @@
 //! One module per subcommand.
 
+pub mod audit;
 pub mod check;
 pub mod cohort;
 pub mod convert;
 pub mod greedy;
 mod greedy_args;
 pub mod info;
+pub mod launch;
 pub mod medial;
 pub mod metrics;
 pub mod phantom;

@@ -2,7 +2,7 @@
 
 use std::path::{Path, PathBuf};
 
-use anyhow::{Context, Result};
+use anyhow::{bail, Context, Result};
 use vt_case::Modality;
 use vt_observe::Observer;
 use vt_phantom::{Age, CaseSpec, ImageSize, ValveType};
@@ -20,6 +20,11 @@ use vt_pipeline::PipelineParams;
 ///
 /// Without CASE, the built-in default phantom (full-size adult trileaflet TEE) is written
 /// to OUT/case/ and run.
+///
+/// By default the case runs on the node graph of launch_configs/single_case.yaml (ingest,
+/// medial, fesim, register, strain and a coordinator as separate processes talking ROS 2 over
+/// DDS on a private domain of this machine's loopback); --in-process runs the same steps in
+/// this process (for debugging). Both give the same report and files.
 #[derive(clap::Args)]
 pub struct Args {
     /// The case manifest (case.yaml); default: the built-in phantom.
@@ -33,6 +38,16 @@ pub struct Args {
     /// Target edge length of the medial mesh (mm), overriding --params (paper: 0.4).
     #[arg(long)]
     edge_mm: Option<f64>,
+    /// Run the steps in this process instead of on the node graph.
+    #[arg(long)]
+    in_process: bool,
+    /// With --in-process: record every message of the run into this directory (default:
+    /// OUT/recording; `valvetrack audit` re-computes it).
+    #[arg(long, value_name = "PATH", conflicts_with = "no_record")]
+    record: Option<PathBuf>,
+    /// With --in-process: do not record the run.
+    #[arg(long)]
+    no_record: bool,
 }
 
 /// The paper's parameters, or those of a JSON file (any subset of parameters.json's keys).
@@ -67,12 +82,56 @@ pub fn run(args: Args, observer: &dyn Observer) -> Result<()> {
     for w in &warnings {
         eprintln!("warning: {w}");
     }
-    let mut outcome = vt_pipeline::run_case(&case, &params, observer)
-        .with_context(|| format!("running the pipeline on {}", manifest.display()))?;
-    vt_pipeline::write_outputs(&mut outcome, &args.out).with_context(|| format!("writing {}", args.out.display()))?;
-    print_summary(&outcome.report);
+    let report = if args.in_process {
+        let record = (!args.no_record).then(|| args.record.clone().unwrap_or_else(|| args.out.join("recording")));
+        super::audit::run_in_process(&case, &params, &args.out, record.as_deref(), observer)?
+    } else {
+        run_on_graph(&manifest, &args.out, &params)?
+    };
+    print_summary(&report);
     println!("  written to {}", args.out.display());
     Ok(())
+}
+
+/// The single-case launch file, built in so the binary runs anywhere.
+const SINGLE_CASE_GRAPH: &str = include_str!("../../launch_configs/single_case.yaml");
+
+/// Runs the case on the single-case node graph and reads back its report.
+fn run_on_graph(manifest: &Path, out: &Path, params: &PipelineParams) -> Result<vt_report::CaseReport> {
+    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    let out = out.canonicalize().with_context(|| format!("resolving {}", out.display()))?;
+    let manifest = manifest.canonicalize().with_context(|| format!("resolving {}", manifest.display()))?;
+    // The coordinator reads the parameters from a file; keep it beside the outputs.
+    let params_file = out.join("parameters.request.json");
+    vt_atomic_file::write_bytes(&params_file, params.canonical_json()?.as_bytes())?;
+    let mut graph = vt_launch::LaunchFile::from_str(SINGLE_CASE_GRAPH, "single_case.yaml (built in)")?;
+    for (key, value) in [
+        ("cases", yaml_list(&manifest)),
+        ("out", yaml_string(&out)),
+        ("params", yaml_string(&params_file)),
+        ("out_per_case", "false".to_string()),
+    ] {
+        graph.apply_set(&format!("coordinator.{key}={value}"))?;
+    }
+    let options = vt_launch::GraphOptions { handle_signals: true, ..Default::default() };
+    let outcome = vt_launch::Graph::start(&graph, options)?.wait();
+    let _ = std::fs::remove_file(&params_file);
+    if !outcome.success() {
+        let failed: Vec<String> = outcome.failures().map(|n| format!("{} ({})", n.name, n.describe())).collect();
+        bail!("the node graph failed: {}", failed.join(", "));
+    }
+    let report = out.join("report.json");
+    vt_report::read_report(&report).with_context(|| format!("reading {}", report.display()))
+}
+
+/// A path as a one-element YAML flow list.
+fn yaml_list(path: &Path) -> String {
+    format!("[{}]", yaml_string(path))
+}
+
+/// A path as a quoted YAML string (paths may hold YAML punctuation).
+fn yaml_string(path: &Path) -> String {
+    serde_json::to_string(&path.display().to_string()).unwrap_or_default()
 }
 
 fn print_summary(report: &vt_report::CaseReport) {

@@ -188,6 +188,19 @@ impl LaunchFile {
         node.args.set_text(&origin, node_name, param, value)
     }
 
+    /// Moves the graph to namespace `namespace`: every node in the file's namespace goes along
+    /// (nodes placed elsewhere by their own `namespace:` stay). Two workers on one domain must
+    /// differ here, or they would read each other's case topics.
+    pub fn set_namespace(&mut self, namespace: &str) -> Result<(), LaunchError> {
+        let old = std::mem::replace(&mut self.namespace, namespace.to_string());
+        for node in &mut self.nodes {
+            if node.args.namespace() == old {
+                node.args.set_namespace(&self.origin, namespace)?;
+            }
+        }
+        Ok(())
+    }
+
     pub fn node(&self, name: &str) -> Option<&LaunchNode> {
         self.nodes.iter().find(|n| n.name() == name)
     }

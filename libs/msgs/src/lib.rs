@@ -85,6 +85,10 @@ pub trait RosMessage: RosType + Serialize + DeserializeOwned + Default + Clone {
 pub trait CaseMessage: RosMessage {
     fn case_header(&self) -> &CaseHeader;
     fn case_header_mut(&mut self) -> &mut CaseHeader;
+    /// The step outcome of a step's result message.
+    fn outcome_mut(&mut self) -> Option<&mut StepOutcome> {
+        None
+    }
 }
 
 /// The message's CDR as on the wire: encapsulation header, then the little-endian body.
@@ -119,12 +123,15 @@ pub fn sha256_hex(bytes: &[u8]) -> String {
     digest.iter().map(|b| format!("{b:02x}")).collect()
 }
 
-/// The content hash of a case message: SHA-256 of its CDR with the header emptied, so the
-/// same data made at another time, by another run or node, hashes the same (what an audit
-/// compares).
+/// The content hash of a case message: SHA-256 of its CDR with the header emptied and the
+/// step's duration zeroed, so the same data made at another time, by another run or node,
+/// hashes the same (what an audit compares).
 pub fn content_hash<T: CaseMessage>(message: &T) -> Result<String, MsgError> {
     let mut bare = message.clone();
     *bare.case_header_mut() = CaseHeader::default();
+    if let Some(outcome) = bare.outcome_mut() {
+        outcome.duration_s = 0.0;
+    }
     Ok(sha256_hex(&encode(&bare)?))
 }
 

@@ -70,3 +70,21 @@ macro_rules! case_message {
     };
 }
 pub(crate) use case_message;
+
+/// Implements [`CaseMessage`](crate::CaseMessage) for step results: a `header` and an `outcome`.
+macro_rules! step_message {
+    ($($name:ident),* $(,)?) => {
+        $(impl $crate::CaseMessage for $name {
+            fn case_header(&self) -> &$crate::CaseHeader {
+                &self.header
+            }
+            fn case_header_mut(&mut self) -> &mut $crate::CaseHeader {
+                &mut self.header
+            }
+            fn outcome_mut(&mut self) -> Option<&mut $crate::StepOutcome> {
+                Some(&mut self.outcome)
+            }
+        })*
+    };
+}
+pub(crate) use step_message;

@@ -157,6 +157,13 @@ fn content_hash_ignores_the_header_and_sees_the_data() {
     seal(&mut a).unwrap();
     assert_eq!(a.header.provenance.content_hash.len(), 64);
     assert_eq!(a.header.provenance.content_hash, content_hash(&a).unwrap());
+    // How long a step took is not content.
+    let mut m = MedialModel::default();
+    let before = content_hash(&m).unwrap();
+    m.outcome.duration_s = 12.5;
+    assert_eq!(content_hash(&m).unwrap(), before);
+    m.outcome.ok = true;
+    assert_ne!(content_hash(&m).unwrap(), before);
     // SHA-256 of "abc" (FIPS 180-2 example).
     assert_eq!(sha256_hex(b"abc"), "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad");
 }

@@ -1,7 +1,7 @@
 //! Our messages, one [`ros_message!`] each, in the field order of `msgs/msg/*.msg` (the
 //! comments there say what each field means; the tests check the two agree).
 
-use crate::macros::case_message;
+use crate::macros::{case_message, step_message};
 use crate::{ros_message, Header, Point, Vector3};
 
 ros_message! {
@@ -364,16 +364,5 @@ ros_message! {
     }
 }
 
-case_message!(
-    Volume,
-    TriangleMesh,
-    MedialModel,
-    DirectRegistration,
-    FeFrame,
-    FeClosure,
-    TrackingResult,
-    StrainResult,
-    CaseInfo,
-    CaseReport,
-    Progress
-);
+case_message!(Volume, TriangleMesh, FeFrame, CaseInfo, CaseReport, Progress);
+step_message!(MedialModel, DirectRegistration, FeClosure, TrackingResult, StrainResult);

@@ -5,7 +5,9 @@
 //! can be sent as messages between nodes. Conventions (DESIGN §3): registering moving M to
 //! fixed F gives the pull-back ψ: F → M; images are resampled through ψ, points move with ψ⁻¹.
 //!
-//! Steps, in order ([`run_case`] runs them all, [`write_outputs`] writes the files):
+//! Steps, in order ([`run_case`] runs them all, [`write_outputs`] writes the files; the
+//! `step_*` functions are the units it chains, each returning its value or the report's
+//! `StepError`, which vt-graph runs between messages):
 //! 1. [`direct_registration`]: open (moving) → closed (fixed), affine + deformable; the
 //!    direct closed segmentation by label interpolation.
 //! 2. [`medial_surface`]: the tagged open mid-surface (extracted, or imported).
@@ -35,6 +37,7 @@ mod params;
 mod prior;
 mod registration;
 mod run;
+mod steps;
 mod strain_step;
 mod timings;
 mod tracking;
@@ -50,6 +53,10 @@ pub use params::{FePrior, FeSettings, MedialSettings, PipelineParams, Registrati
 pub use prior::{extension_field, rasterise_frames, register_frames, synthetic_image, PriorMap};
 pub use registration::{direct_registration, propagate_labels, register_pair, DirectResult, Registration};
 pub use run::{label_names, read_inputs, run_case, run_inputs, CaseInputs, CaseOutcome, ClosedFrame};
+pub use steps::{
+    assemble_report, attach_strain, step_direct, step_error, step_evaluation, step_fe, step_medial, step_strain,
+    step_tracking, step_truth, Evaluation, EvaluationInputs, FeStep, ReportParts, Results,
+};
 pub use strain_step::{attach_strain_arrays, strain, summarise, StrainArrays, StrainResult};
 pub use timings::Timings;
 pub use tracking::{
