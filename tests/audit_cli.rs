@@ -134,7 +134,7 @@ fn a_recorded_run_audits_bit_exact_and_damage_names_its_step() {
     );
     let info = recording.info().unwrap();
     let case_info: CaseInfo = vt_msgs::decode(&recording.messages().next().unwrap().unwrap().data).unwrap();
-    assert_eq!(info.case_ids, [case_info.header.case_id.clone()]);
+    assert_eq!(info.case_ids, std::slice::from_ref(&case_info.header.case_id));
     assert_eq!(info.parameters_json, case_info.parameters_json);
     assert!(info.images_included && !info.host.is_empty() && !info.commit.is_empty());
     assert_eq!(info.software_version, env!("CARGO_PKG_VERSION"));
@@ -148,6 +148,8 @@ fn a_recorded_run_audits_bit_exact_and_damage_names_its_step() {
         assert_eq!((r.verdict.as_str(), &r.recomputed), ("match", &r.recorded), "{table}");
     }
     assert!(clean.iter().filter(|r| r.step == "ingest").all(|r| r.verdict == "input ok"), "{table}");
+    let listed: Vec<&str> = clean.iter().map(|r| r.topic.as_str()).collect();
+    assert_eq!(listed, topics.iter().map(|t| t.0).collect::<Vec<_>>(), "one row per recorded message");
     assert!(table.contains("passed: every step re-computes bit for bit"), "{table}");
     // The .mcap file is accepted as well as the directory.
     let again = ok(&valvetrack(&[&"audit", &rec.join("recording_0.mcap"), &"--step", &"strain"]));
@@ -210,6 +212,20 @@ fn a_recorded_run_audits_bit_exact_and_damage_names_its_step() {
 #[test]
 fn audit_of_a_missing_recording_or_unknown_step_is_an_error() {
     let tmp = tempfile::tempdir().unwrap();
+    // A recording never goes over files: refused before the run starts.
+    let case = tmp.path().join("case");
+    ok(&valvetrack(&[&"phantom", &"--size", &"small", &"--seed", &"3", &"--out", &case]));
+    let taken = tmp.path().join("taken");
+    fs::create_dir_all(&taken).unwrap();
+    fs::write(taken.join("old.txt"), "keep").unwrap();
+    let out = tmp.path().join("out");
+    let run = [&"run" as &dyn AsRef<std::ffi::OsStr>, &case.join("case.yaml"), &"--out", &out, &"--in-process"];
+    let (_, stderr) = failed(&valvetrack(&[&run[..], &[&"--record", &taken]].concat()));
+    assert!(stderr.contains("already holds files"), "{stderr}");
+    assert!(!out.join("report.json").exists());
+    let without = valvetrack(&[&"run", &case.join("case.yaml"), &"--out", &out, &"--record", &taken]);
+    assert_eq!(without.status.code(), Some(2), "--record needs --in-process");
+
     let (_, stderr) = failed(&valvetrack(&[&"audit", &tmp.path().join("nothing")]));
     assert!(stderr.contains("nothing"), "{stderr}");
     let (_, stderr) = failed(&valvetrack(&[&"audit", &tmp.path(), &"--step", &"registration"]));

@@ -43,10 +43,10 @@ pub struct Args {
     in_process: bool,
     /// With --in-process: record every message of the run into this directory (default:
     /// OUT/recording; `valvetrack audit` re-computes it).
-    #[arg(long, value_name = "PATH", conflicts_with = "no_record")]
+    #[arg(long, value_name = "PATH", conflicts_with = "no_record", requires = "in_process")]
     record: Option<PathBuf>,
     /// With --in-process: do not record the run.
-    #[arg(long)]
+    #[arg(long, requires = "in_process")]
     no_record: bool,
 }
 

@@ -194,3 +194,120 @@ def test_sigkill_leaves_every_completed_chunk_readable(record_sample, tmp_path):
     with AnyReader([out]) as reader:
         indices = [index_of(t) for _, t, _ in reader.messages()]
     assert indices == seen
+
+
+# ---- A real run: `valvetrack run --in-process` records every message of a small phantom.
+
+QUICK = {
+    "medial": {"edge_mm": 1.5},
+    "fe": {"end_s": 0.08},
+    "direct": {"affine": {"iterations": [30, 15]}, "deformable": {"iterations": [30, 15]}},
+    "binary": {"affine": {"iterations": [30, 15]}, "deformable": {"iterations": [30, 15]}},
+    "synthetic": {"affine": {"iterations": [30, 15]}, "deformable": {"iterations": [30, 15]}},
+}
+
+RUN_TOPICS = {
+    "/vt/case/info": "valvetrack_msgs/msg/CaseInfo",
+    "/vt/case/open_frame": "valvetrack_msgs/msg/Volume",
+    "/vt/case/closed_frame": "valvetrack_msgs/msg/Volume",
+    "/vt/case/open_segmentation": "valvetrack_msgs/msg/Volume",
+    "/vt/case/closed_segmentation": "valvetrack_msgs/msg/Volume",
+    "/vt/direct/registration": "valvetrack_msgs/msg/DirectRegistration",
+    "/vt/medial/model": "valvetrack_msgs/msg/MedialModel",
+    "/vt/fe/closure": "valvetrack_msgs/msg/FeClosure",
+    "/vt/tracking/result": "valvetrack_msgs/msg/TrackingResult",
+    "/vt/strain/result": "valvetrack_msgs/msg/StrainResult",
+    "/vt/case/report": "valvetrack_msgs/msg/CaseReport",
+}
+
+VOXEL_BYTES = {0: 4, 1: 2, 2: 1}  # Volume.ENCODING_GRAY_F32, _LABEL_U16, _BINARY_U8
+
+
+@pytest.fixture(scope="session")
+def run_recording(binary, tmp_path_factory):
+    import json
+
+    from conftest import run
+
+    root = tmp_path_factory.mktemp("run")
+    run("phantom", "--size", "small", "--seed", 3, "--out", root / "case")
+    (root / "quick.json").write_text(json.dumps(QUICK))
+    run("run", root / "case" / "case.yaml", "--out", root / "out", "--params", root / "quick.json",
+        "--in-process")
+    return root / "out"
+
+
+def check_volume(volume):
+    dims = list(volume.geometry.dims)
+    assert len(dims) == 3 and min(dims) > 0
+    assert len(volume.data) == int(np.prod(dims)) * VOXEL_BYTES[volume.encoding]
+
+
+def check_mesh(mesh):
+    """Returns the vertex count of a TriangleMesh after checking its arrays agree."""
+    assert len(mesh.vertices) % 3 == 0 and len(mesh.triangles) % 3 == 0
+    vertices = len(mesh.vertices) // 3
+    triangles = np.asarray(mesh.triangles)
+    assert vertices > 0 and triangles.max() < vertices
+    assert len(mesh.leaflet) == len(triangles) // 3 and len(mesh.boundary) == vertices
+    return vertices
+
+
+def test_mcap_ros2_support_decodes_every_message_of_a_run(run_recording):
+    import json
+
+    rec = run_recording / "recording"
+    report = json.loads((run_recording / "report.json").read_text())
+    with open(rec / "recording_0.mcap", "rb") as f:
+        reader = make_reader(f, decoder_factories=[DecoderFactory()])
+        decoded = {channel.topic: (schema.name, msg) for schema, channel, _, msg in reader.iter_decoded_messages()}
+        metadata = {m.name: m.metadata for m in reader.iter_metadata()}
+        assert reader.get_summary().statistics.message_count == len(RUN_TOPICS)
+    assert {topic: name for topic, (name, _) in decoded.items()} == RUN_TOPICS
+    msgs = {topic: msg for topic, (_, msg) in decoded.items()}
+    for msg in msgs.values():
+        assert msg.header.case_id == report["case_id"] and msg.header.header.frame_id == "ras"
+        assert len(msg.header.provenance.content_hash) == 64
+    info = msgs["/vt/case/info"]
+    assert info.parameters_json == metadata["valvetrack"]["parameters_json"]
+    assert json.loads(info.parameters_json)["medial"]["edge_mm"] == 1.5
+    assert json.loads(metadata["valvetrack"]["case_ids"]) == [report["case_id"]]
+    for topic in ["open_frame", "closed_frame", "open_segmentation", "closed_segmentation"]:
+        check_volume(msgs[f"/vt/case/{topic}"])
+    direct = msgs["/vt/direct/registration"]
+    check_volume(direct.segmentation)
+    warp = direct.registration.warp
+    assert len(warp.data) == 3 * int(np.prod(list(warp.geometry.dims)))
+    vertices = check_mesh(msgs["/vt/medial/model"].mesh)
+    triangles = len(msgs["/vt/medial/model"].mesh.triangles) // 3
+    fe = msgs["/vt/fe/closure"]
+    assert fe.outcome.ok and fe.has_summary and len(fe.frames) >= 2
+    assert all(check_mesh(frame.mesh) == vertices for frame in fe.frames)
+    assert fe.summary.triangles == triangles
+    tracking = msgs["/vt/tracking/result"]
+    assert check_mesh(tracking.tracked) == vertices
+    check_volume(tracking.proposed)
+    strain = msgs["/vt/strain/result"]
+    assert len(strain.exact.areal) == len(strain.paper.effective) == triangles
+    all_exact = next(s for s in strain.statistics if s.leaflet == "all" and s.mode == "exact")
+    assert all_exact.areal.mean == report["strain"]["exact"]["all"]["areal"]["mean"]
+    case_report = msgs["/vt/case/report"]
+    assert json.loads(case_report.report_json)["case_id"] == report["case_id"]
+    assert case_report.msd_proposed_mm == report["segmentation"]["proposed"]["msd_mm"]
+
+
+def test_rosbags_lists_the_topics_and_counts_of_a_run(run_recording):
+    rec = run_recording / "recording"
+    with Reader(rec) as reader:
+        assert {c.topic: (c.msgtype, c.msgcount) for c in reader.connections} == {
+            topic: (name, 1) for topic, name in RUN_TOPICS.items()}
+        assert reader.message_count == len(RUN_TOPICS)
+    with AnyReader([rec]) as reader:
+        decoded = {c.topic: reader.deserialize(raw, c.msgtype) for c, _, raw in reader.messages()}
+    assert set(decoded) == set(RUN_TOPICS)
+    info = decoded["/vt/case/info"]
+    assert list(info.leaflet_names) == ["L", "N", "R"] and len(info.leaflet_labels) == 3
+    open_frame = decoded["/vt/case/open_frame"]
+    assert len(open_frame.data) == int(np.prod(open_frame.geometry.dims)) * 4
+    medial = decoded["/vt/medial/model"].mesh
+    assert len(decoded["/vt/strain/result"].exact.areal) == len(medial.triangles) // 3

@@ -113,3 +113,31 @@ async fn a_domain_id_out_of_range_is_refused() {
     assert_eq!(err, "ROS_DOMAIN_ID `233` is not a domain id: expected an integer 0–232");
     let _ = RuntimeOptions::new(0);
 }
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn log_goes_to_rosout_filtered_by_log_level() {
+    let mut node_args = args(NodeKind::Fesim, "fesim", "/vt/w7");
+    node_args.set_text("test", "fesim", "log_level", "warn").unwrap();
+    let fesim = NodeRuntime::start_with("fesim", node_args, common::options(210)).await.unwrap();
+    let mut watcher = start(NodeKind::Record, "watcher", "/vt", 210).await;
+    let rosout = watcher.context().get_rosout_topic();
+    let logs = watcher.ros_node().create_subscription::<ros2_client::Log>(&rosout, None).unwrap();
+    // rosout is volatile for us: log until the watcher has matched; the info lines must never arrive.
+    let mut seen = Vec::new();
+    for i in 0..100 {
+        fesim.log(vt_ros::Level::Info, &format!("info {i}"));
+        fesim.log(vt_ros::Level::Warn, &format!("warn {i}"));
+        if let Ok(Ok((log, _))) = tokio::time::timeout(Duration::from_millis(50), logs.async_take()).await {
+            seen.push((log.get_level(), log.name().to_string(), log.get_msg().to_string()));
+            break;
+        }
+    }
+    while let Ok(Ok((log, _))) = tokio::time::timeout(Duration::from_millis(300), logs.async_take()).await {
+        seen.push((log.get_level(), log.name().to_string(), log.get_msg().to_string()));
+    }
+    assert!(!seen.is_empty(), "nothing on rosout");
+    for (level, name, msg) in &seen {
+        assert_eq!((*level, name.as_str()), (30, "fesim"), "{msg}");
+        assert!(msg.starts_with("warn "), "{msg}");
+    }
+}

@@ -242,6 +242,8 @@ impl CaseActionClient {
             }
             std::future::pending::<std::convert::Infallible>().await
         };
+        // One request only: the server answers the first request it sees for a goal, and a
+        // repeated request's answer would go to a request this client no longer waits for.
         let result = tokio::time::timeout(timeouts.result, self.client.async_request_result(goal_id));
         let outcome = tokio::select! {
             r = result => r,

@@ -29,6 +29,10 @@ use ledger::{CaseState, Ledger, Verdict};
 const MAX_ATTEMPTS: u32 = 3;
 const TICK: Duration = Duration::from_millis(200);
 const GOAL_TIMEOUT: Duration = Duration::from_secs(20);
+/// A new worker gets cases only this long after its action client was made: DDS discovery
+/// of the action's services (several topics, across machines) must finish first, or the
+/// first goal is lost.
+const DISCOVERY_GRACE: Duration = Duration::from_secs(3);
 
 fn main() -> ExitCode {
     node_main(NodeKind::Coordinator, run)
@@ -89,10 +93,10 @@ struct Coordinator {
     log: Logger,
     ledger: Ledger,
     directory: Directory,
-    clients: HashMap<String, Arc<CaseActionClient>>,
+    /// Action clients by action name, with when each was made.
+    clients: HashMap<String, (Arc<CaseActionClient>, Instant)>,
     /// Per worker: set to true when the worker is given up on (its running calls stop).
     lost: HashMap<String, watch::Sender<bool>>,
-    reports: Vec<(String, CaseReport)>,
     run_id: String,
     /// Request id of cases that came as CaseRequests (their report carries it as run id).
     requested: HashMap<String, String>,
@@ -108,7 +112,6 @@ async fn run(mut rt: NodeRuntime) -> anyhow::Result<()> {
         ledger: Ledger::new(MAX_ATTEMPTS),
         clients: HashMap::new(),
         lost: HashMap::new(),
-        reports: Vec::new(),
         run_id: format!("{}-{}", std::process::id(), vt_nodes::now().as_nanos()),
         requested: HashMap::new(),
     };
@@ -238,6 +241,7 @@ impl Coordinator {
             }
         };
         let error = (!result.ok).then(|| result.error.clone());
+        let ok = result.ok;
         match self.ledger.finish(case, attempt, worker, error) {
             Verdict::Ignored(why) => {
                 self.log.warn(&why);
@@ -245,11 +249,10 @@ impl Coordinator {
             }
             Verdict::Accepted => {
                 let mut report = result.report;
-                self.log.info(&summary_line(case, worker, &report));
+                self.log.info(&summary_line(case, worker, ok, &report));
                 if let Some(request) = self.requested.get(case) {
                     report.header.run_id = request.clone();
                 }
-                self.reports.push((case.to_string(), report.clone()));
                 Some(report)
             }
         }
@@ -268,7 +271,7 @@ impl Coordinator {
         for worker in self.directory.alive(now) {
             if !self.clients.contains_key(&worker.action) {
                 let client = CaseActionClient::new(rt.ros_node(), &worker.action)?;
-                self.clients.insert(worker.action.clone(), Arc::new(client));
+                self.clients.insert(worker.action.clone(), (Arc::new(client), now));
                 self.log.info(&format!(
                     "worker {} found ({}, {} case(s) at a time)",
                     worker.worker, worker.host, worker.capacity
@@ -281,10 +284,18 @@ impl Coordinator {
     /// Starts every case that has a worker with room.
     fn start_cases(&mut self, events: &mpsc::UnboundedSender<Event>) {
         let now = Instant::now();
-        let slots = self.directory.slots(now);
+        let ready = |action: &str| {
+            self.clients.get(action).is_some_and(|(_, since)| now.duration_since(*since) >= DISCOVERY_GRACE)
+        };
+        let slots: Vec<_> = self
+            .directory
+            .slots(now)
+            .into_iter()
+            .filter(|slot| self.directory.status(&slot.name).is_some_and(|s| ready(&s.action)))
+            .collect();
         while let Some((case, worker, attempt)) = self.ledger.assign(&slots, self.settings.max_per_worker) {
             let Some(status) = self.directory.status(&worker) else { break };
-            let Some(client) = self.clients.get(&status.action).cloned() else { break };
+            let Some(client) = self.clients.get(&status.action).map(|(c, _)| c.clone()) else { break };
             let mut lost = self.lost.entry(worker.clone()).or_insert_with(|| watch::channel(false).0).subscribe();
             let goal = ProcessCaseGoal {
                 case_id: case.id.clone(),
@@ -321,12 +332,16 @@ impl Coordinator {
         if !self.settings.out_per_case || self.ledger.cases().len() < 2 || self.settings.out.as_os_str().is_empty() {
             return Ok(());
         }
+        // The action's result is a summary; the full reports are the workers' report.json files.
         let mut outcomes: Vec<vt_report::CaseOutcome> = self
-            .reports
+            .ledger
+            .cases()
             .iter()
-            .map(|(case, r)| {
-                serde_json::from_str::<vt_report::CaseReport>(&r.report_json)
-                    .map_err(|e| vt_report::CaseFailure { case: case.clone(), error: format!("report: {e}") })
+            .filter(|case| matches!(case.state, CaseState::Done { .. }))
+            .map(|case| {
+                let path = Path::new(&case.out_dir).join("report.json");
+                vt_report::read_report(&path)
+                    .map_err(|e| vt_report::CaseFailure { case: case.id.clone(), error: e.to_string() })
             })
             .collect();
         for case in self.ledger.cases() {
@@ -343,8 +358,8 @@ impl Coordinator {
     }
 }
 
-fn summary_line(case: &str, worker: &str, report: &CaseReport) -> String {
-    if report.report_json.is_empty() {
+fn summary_line(case: &str, worker: &str, ok: bool, report: &CaseReport) -> String {
+    if !ok {
         return format!("case {case} failed on {worker}: {}", report.errors.join("; "));
     }
     let mut line = format!("case {case} done on {worker}");

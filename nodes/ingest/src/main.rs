@@ -183,15 +183,39 @@ async fn serve(worker: Arc<Worker>, goal: RunningGoal) {
     }
     lock(&worker.active).remove(&run_id);
     let result = match outcome {
-        Ok(report) => ProcessCaseResult { ok: !report.report_json.is_empty(), error: report.errors.join("; "), report },
+        Ok(report) => {
+            let ok = !report.report_json.is_empty();
+            ProcessCaseResult { ok, error: report.errors.join("; "), report: summary(report) }
+        }
         Err(error) => {
             worker.log.error(&format!("case {} run {run_id}: {error}", goal.goal.case_id));
             let report = failure_report(&goal.goal.case_id, &run_id, &worker.node, "worker", &error);
-            ProcessCaseResult { ok: false, error, report }
+            ProcessCaseResult { ok: false, error: clip(&error), report: summary(report) }
         }
     };
-    if let Err(e) = worker.server.finish(goal, result).await {
-        worker.log.error(&e.to_string());
+    let case = goal.goal.case_id.clone();
+    match worker.server.finish(goal, result).await {
+        Ok(()) => worker.log.info(&format!("case {case} run {run_id}: result sent")),
+        Err(e) => worker.log.error(&e.to_string()),
+    }
+}
+
+/// The report as the action's result: the headline numbers, the errors and where the files
+/// are, without report.json itself or the input hashes (those are in the files and the
+/// recording). It crosses machines, and RustDDS 0.15.1 loses samples that need DDS
+/// fragmentation on a 1500-byte MTU, so it must stay within one datagram (≈ 1.4 kB).
+fn summary(mut report: CaseReport) -> CaseReport {
+    report.report_json.clear();
+    report.header.provenance.input_hashes.clear();
+    report.errors = report.errors.iter().map(|e| clip(e)).collect();
+    report
+}
+
+/// At most 160 characters of an error text (the whole text is in the report and the logs).
+fn clip(text: &str) -> String {
+    match text.char_indices().nth(160) {
+        Some((i, _)) => format!("{}…", &text[..i]),
+        None => text.to_string(),
     }
 }
 
@@ -214,7 +238,9 @@ async fn process(
     if let Some(seg) = &inputs.closed_segmentation {
         publish(&worker.closed_segmentations, &topics::CLOSED_SEGMENTATION, seg).await?;
     }
-    report.await.map_err(|_| "the worker stopped before the case's report came".to_string())
+    let report = report.await.map_err(|_| "the worker stopped before the case's report came".to_string())?;
+    worker.log.info(&format!("case {} run {}: report received", goal.case_id, goal.run_id));
+    Ok(report)
 }
 
 async fn publish(publisher: &SharedLarge<Volume>, spec: &TopicSpec, volume: &Volume) -> Result<(), String> {

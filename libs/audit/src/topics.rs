@@ -1,0 +1,137 @@
+//! The one mapping from the pipeline's message roles (vt-graph's `roles`) to recorded topics:
+//! name relative to the worker namespace, message type and QoS. The in-process recorder and
+//! the graph's `record` node both name topics through [`topic_for_role`] / [`RecordedTopic::name_in`],
+//! so a recording of either has the same topic names; the names are the graph's own
+//! (vt-ros `topics.rs`, checked by this crate's tests).
+
+use vt_graph::roles;
+use vt_msgs::{CaseInfo, CaseReport, DirectRegistration, FeClosure, MedialModel, RosMessage, StrainResult};
+use vt_msgs::{TrackingResult, TriangleMesh, Volume};
+use vt_record::{qos_yaml, QosDurability, QosHistory, QosProfile, QosReliability};
+
+/// The namespace of the single-case graph (`launch_configs/single_case.yaml`), and so of an
+/// in-process run's recording.
+pub const DEFAULT_NAMESPACE: &str = "/vt";
+
+/// How a topic is delivered on DDS (vt-ros `QosClass`, without DDS types).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Delivery {
+    /// Reliable, transient-local, keep-last 1.
+    CaseData,
+    /// Reliable, volatile, keep-last 32.
+    Progress,
+    /// Reliable, volatile, keep-last 1.
+    Workers,
+    /// Reliable, transient-local, keep-last 64.
+    Queue,
+    /// Chunked; recorded with the QoS of the `<topic>/chunks` stream that carries it on the
+    /// wire (reliable, volatile, keep-all): the reassembled message has no DDS topic of its own.
+    Large,
+}
+
+impl Delivery {
+    /// The QoS profile a recording offers for the topic.
+    pub fn qos(self) -> QosProfile {
+        let (history, depth, durability) = match self {
+            Delivery::CaseData => (QosHistory::KeepLast, 1, QosDurability::TransientLocal),
+            Delivery::Progress => (QosHistory::KeepLast, 32, QosDurability::Volatile),
+            Delivery::Workers => (QosHistory::KeepLast, 1, QosDurability::Volatile),
+            Delivery::Queue => (QosHistory::KeepLast, 64, QosDurability::TransientLocal),
+            Delivery::Large => (QosHistory::KeepAll, 0, QosDurability::Volatile),
+        };
+        QosProfile { history, depth, reliability: QosReliability::Reliable, durability }
+    }
+
+    /// metadata.yaml's `offered_qos_profiles` text of the topic.
+    pub fn qos_yaml(self) -> String {
+        qos_yaml(&[self.qos()])
+    }
+}
+
+/// A recorded topic of a case.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct RecordedTopic {
+    /// vt-graph's role of the message (`vt_graph::roles::*`).
+    pub role: &'static str,
+    /// Name relative to the worker namespace (`direct/registration`).
+    pub relative_name: &'static str,
+    /// `valvetrack_msgs/msg/X`.
+    pub type_name: &'static str,
+    pub delivery: Delivery,
+    /// Whether the message is an image or label volume (left out when images are not recorded).
+    pub is_image: bool,
+}
+
+impl RecordedTopic {
+    /// The topic's name in `namespace` (`/vt` → `/vt/direct/registration`; `/` → `/direct/registration`).
+    pub fn name_in(&self, namespace: &str) -> String {
+        let ns = namespace.trim_end_matches('/');
+        format!("{ns}/{}", self.relative_name)
+    }
+
+    /// Whether `topic` (absolute) is this topic in some namespace.
+    pub fn matches(&self, topic: &str) -> bool {
+        topic.strip_suffix(self.relative_name).is_some_and(|prefix| prefix.ends_with('/'))
+    }
+}
+
+const fn entry(
+    role: &'static str,
+    relative_name: &'static str,
+    type_name: &'static str,
+    delivery: Delivery,
+    is_image: bool,
+) -> RecordedTopic {
+    RecordedTopic { role, relative_name, type_name, delivery, is_image }
+}
+
+/// Every message role of a case, in pipeline order.
+pub const RECORDED_TOPICS: &[RecordedTopic] = &[
+    entry(roles::INFO, "case/info", CaseInfo::TYPE_NAME, Delivery::CaseData, false),
+    entry(roles::OPEN_FRAME, "case/open_frame", Volume::TYPE_NAME, Delivery::Large, true),
+    entry(roles::CLOSED_FRAME, "case/closed_frame", Volume::TYPE_NAME, Delivery::Large, true),
+    entry(roles::OPEN_SEGMENTATION, "case/open_segmentation", Volume::TYPE_NAME, Delivery::Large, true),
+    entry(roles::CLOSED_SEGMENTATION, "case/closed_segmentation", Volume::TYPE_NAME, Delivery::Large, true),
+    entry(roles::IMPORTED_SURFACE, "case/imported_surface", TriangleMesh::TYPE_NAME, Delivery::CaseData, false),
+    entry(roles::DIRECT_REGISTRATION, "direct/registration", DirectRegistration::TYPE_NAME, Delivery::Large, false),
+    entry(roles::MEDIAL_MODEL, "medial/model", MedialModel::TYPE_NAME, Delivery::CaseData, false),
+    entry(roles::FE_CLOSURE, "fe/closure", FeClosure::TYPE_NAME, Delivery::Large, false),
+    entry(roles::TRACKING_RESULT, "tracking/result", TrackingResult::TYPE_NAME, Delivery::Large, false),
+    entry(roles::STRAIN_RESULT, "strain/result", StrainResult::TYPE_NAME, Delivery::Large, false),
+    entry(roles::CASE_REPORT, "case/report", CaseReport::TYPE_NAME, Delivery::CaseData, false),
+];
+
+/// The recorded topic of a vt-graph role.
+pub fn topic_for_role(role: &str) -> Option<&'static RecordedTopic> {
+    RECORDED_TOPICS.iter().find(|t| t.role == role)
+}
+
+/// The recorded topic an absolute topic name is (in any namespace).
+pub fn topic_for_name(topic: &str) -> Option<&'static RecordedTopic> {
+    RECORDED_TOPICS.iter().find(|t| t.matches(topic))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn names_resolve_in_a_namespace_and_back() {
+        let t = topic_for_role(roles::DIRECT_REGISTRATION).unwrap();
+        assert_eq!(t.name_in(DEFAULT_NAMESPACE), "/vt/direct/registration");
+        assert_eq!(t.name_in("/"), "/direct/registration");
+        assert_eq!(t.name_in("/vt/w1/"), "/vt/w1/direct/registration");
+        assert_eq!(topic_for_name("/vt/w1/direct/registration"), Some(t));
+        assert_eq!(topic_for_name("/vt/xdirect/registration"), None);
+        assert_eq!(topic_for_name("/valvetrack/reports"), None);
+        assert_eq!(topic_for_role("no such role"), None);
+    }
+
+    #[test]
+    fn qos_text_has_the_profile() {
+        let large = Delivery::Large.qos_yaml();
+        assert!(large.contains("history: keep_all") && large.contains("durability: volatile"), "{large}");
+        let data = Delivery::CaseData.qos_yaml();
+        assert!(data.contains("depth: 1") && data.contains("durability: transient_local"), "{data}");
+    }
+}
