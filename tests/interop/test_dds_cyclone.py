@@ -1,7 +1,7 @@
 """Our nodes speak the ROS 2 wire protocol: Eclipse Cyclone DDS (a second, independent DDS
 implementation), with types made from our .msg files (ros_msgs.py), subscribes to our topics
 under ROS 2 naming (rt/..., valvetrack_msgs::msg::dds_::X_), reassembles and decodes an
-image volume and decodes a leaflet mesh, compares both with what nibabel and meshio read from
+image volume and decodes a leaflet mesh, compares both with what nibabel and VTK read from
 the case and the outputs, and publishes a CaseRequest that our coordinator takes and runs.
 
 The test runs inside the private network namespace the test command makes (loopback only).
@@ -13,12 +13,12 @@ import subprocess
 import time
 from pathlib import Path
 
-import meshio
 import nibabel
 import numpy as np
 import pytest
 
 from conftest import BIN, run
+from test_meshes import read_vtk
 
 cyclonedds = pytest.importorskip("cyclonedds")
 from cyclonedds.core import Policy, Qos  # noqa: E402
@@ -121,7 +121,7 @@ def test_cyclone_decodes_our_volume_and_mesh_and_its_case_request_is_run(binary,
         except subprocess.TimeoutExpired:
             graph.kill()
             log, _ = graph.communicate()
-    assert graph.returncode == 0, log
+    assert graph.returncode == 128 + signal.SIGTERM, log  # stopped by our SIGTERM, no node failed
 
     # The case ran to its end on our graph.
     assert report.complete, report.errors
@@ -138,9 +138,9 @@ def test_cyclone_decodes_our_volume_and_mesh_and_its_case_request_is_run(binary,
     np.testing.assert_allclose(volume.geometry.spacing, image.header.get_zooms()[:3], rtol=1e-6)
 
     # The mesh is the open mid-surface the case wrote.
-    vtk = meshio.read(out / "requested" / "open_medial.vtk")
+    points, triangles_vtk, _, _ = read_vtk(out / "requested" / "open_medial.vtk")
     vertices = np.array(model.mesh.vertices).reshape(-1, 3)
-    np.testing.assert_allclose(vertices, vtk.points, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(vertices, points, rtol=0, atol=1e-9)
     triangles = np.array(model.mesh.triangles).reshape(-1, 3)
-    np.testing.assert_array_equal(triangles, vtk.cells_dict["triangle"])
+    np.testing.assert_array_equal(triangles, triangles_vtk)
     assert len(model.mesh.leaflet) == len(triangles)

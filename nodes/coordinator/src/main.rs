@@ -134,7 +134,9 @@ async fn run(mut rt: NodeRuntime) -> anyhow::Result<()> {
     loop {
         tokio::select! {
             _ = stop.wait() => {
-                log.warn("stopped before every case finished");
+                if !c.ledger.finished() {
+                    log.warn("stopped before every case finished");
+                }
                 break;
             }
             _ = tick.tick() => {}
