@@ -9,16 +9,7 @@ use std::process::Output;
 use vt_msgs::{CaseInfo, StrainResult};
 
 mod common;
-use common::valvetrack;
-
-/// run_cli.rs's quick settings: paper registration with fewer iterations, a coarse mesh.
-const QUICK: &str = r#"{
-  "medial": {"edge_mm": 1.5},
-  "fe": {"end_s": 0.08},
-  "direct": {"affine": {"iterations": [30, 15]}, "deformable": {"iterations": [30, 15]}},
-  "binary": {"affine": {"iterations": [30, 15]}, "deformable": {"iterations": [30, 15]}},
-  "synthetic": {"affine": {"iterations": [30, 15]}, "deformable": {"iterations": [30, 15]}}
-}"#;
+use common::{valvetrack, QUICK};
 
 fn text(run: &Output) -> (String, String) {
     (String::from_utf8_lossy(&run.stdout).to_string(), String::from_utf8_lossy(&run.stderr).to_string())

@@ -14,17 +14,8 @@ use std::time::{Duration, Instant};
 mod common;
 #[path = "common/hosts.rs"]
 mod hosts;
-use common::valvetrack;
+use common::{valvetrack, QUICK};
 use hosts::Hosts;
-
-/// Few iterations and a coarse mesh: this test is about the graph, not the method.
-const QUICK: &str = r#"{
-  "medial": {"edge_mm": 1.5},
-  "fe": {"end_s": 0.08},
-  "direct": {"affine": {"iterations": [30, 15]}, "deformable": {"iterations": [30, 15]}},
-  "binary": {"affine": {"iterations": [30, 15]}, "deformable": {"iterations": [30, 15]}},
-  "synthetic": {"affine": {"iterations": [30, 15]}, "deformable": {"iterations": [30, 15]}}
-}"#;
 
 fn bin_dir() -> PathBuf {
     Path::new(env!("CARGO_BIN_EXE_valvetrack")).parent().unwrap().to_path_buf()

@@ -11,16 +11,7 @@ use std::process::Command;
 use sha2::{Digest, Sha256};
 
 mod common;
-use common::valvetrack;
-
-/// Few iterations and a coarse mesh: this test is about the graph, not the method.
-const QUICK: &str = r#"{
-  "medial": {"edge_mm": 1.5},
-  "fe": {"end_s": 0.08},
-  "direct": {"affine": {"iterations": [30, 15]}, "deformable": {"iterations": [30, 15]}},
-  "binary": {"affine": {"iterations": [30, 15]}, "deformable": {"iterations": [30, 15]}},
-  "synthetic": {"affine": {"iterations": [30, 15]}, "deformable": {"iterations": [30, 15]}}
-}"#;
+use common::{valvetrack, QUICK};
 
 fn ok(args: &[&dyn AsRef<std::ffi::OsStr>]) -> String {
     let out = valvetrack(args);
@@ -96,4 +87,31 @@ fn a_coordinator_without_workers_stops_with_a_clear_error() {
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(1), "{stderr}");
     assert!(stderr.contains(&format!("no worker answered on domain {domain} within 2 s")), "{stderr}");
+}
+
+#[test]
+fn a_case_over_its_time_is_cancelled_on_the_worker_and_given_up_after_three_attempts() {
+    let tmp = tempfile::tempdir().unwrap();
+    let case = tmp.path().join("case");
+    ok(&[&"phantom", &"--size", &"small", &"--seed", &"6", &"--out", &case]);
+    let params = tmp.path().join("quick.json");
+    fs::write(&params, QUICK).unwrap();
+    let domain = 230 - std::process::id() % 20;
+    let out = Command::new(env!("CARGO_BIN_EXE_valvetrack"))
+        .args(["launch", "launch_configs/cohort.yaml"])
+        .args(["--set", &format!("coordinator.cases=[{:?}]", case.join("case.yaml").display().to_string())])
+        .args(["--set", &format!("coordinator.out={}", tmp.path().join("out").display())])
+        .args(["--set", &format!("coordinator.params={}", params.display())])
+        .args(["--set", "coordinator.case_timeout_s=2.0"])
+        .env("ROS_DOMAIN_ID", domain.to_string())
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .unwrap();
+    let log = format!("{}{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
+    assert_eq!(out.status.code(), Some(1), "{log}");
+    // The coordinator's timeout cancels the goal; the worker answers the cancel.
+    assert!(log.contains("no result for case") && log.contains("within 2 s"), "{log}");
+    assert!(log.contains("cancelled by the client"), "{log}");
+    assert!(log.contains("gave up after 3 attempts"), "{log}");
+    assert!(log.contains("node `coordinator` failed"), "{log}");
 }

@@ -7,23 +7,13 @@ use std::path::Path;
 use std::process::Output;
 
 mod common;
-use common::valvetrack;
+use common::{valvetrack, QUICK};
 
 fn ok(run: &Output) -> String {
     let stdout = String::from_utf8_lossy(&run.stdout).to_string();
     assert!(run.status.success(), "stdout: {stdout}\nstderr: {}", String::from_utf8_lossy(&run.stderr));
     stdout
 }
-
-/// Paper registration settings with fewer iterations and a coarse mesh: this test is about
-/// the command and its files (the method's accuracy is tested in libs/pipeline).
-const QUICK: &str = r#"{
-  "medial": {"edge_mm": 1.5},
-  "fe": {"end_s": 0.08},
-  "direct": {"affine": {"iterations": [30, 15]}, "deformable": {"iterations": [30, 15]}},
-  "binary": {"affine": {"iterations": [30, 15]}, "deformable": {"iterations": [30, 15]}},
-  "synthetic": {"affine": {"iterations": [30, 15]}, "deformable": {"iterations": [30, 15]}}
-}"#;
 
 fn png_size(path: &Path) -> (u32, u32) {
     let decoder = png::Decoder::new(fs::File::open(path).unwrap());

@@ -6,7 +6,6 @@
 //!   rosout logging, spinner, SIGINT/SIGTERM shutdown signal, typed pub/sub of the small topics.
 //! - [`transfer`]: large messages as flow-controlled chunks with reassembly, SHA-256 check and
 //!   application-level acknowledgement.
-//! - [`workers`]: worker heartbeats and the coordinator's directory of live workers.
 
 pub mod error;
 pub mod logging;
@@ -16,7 +15,6 @@ pub mod runtime;
 pub mod shutdown;
 pub mod topics;
 pub mod transfer;
-pub mod workers;
 
 pub use error::RosError;
 pub use logging::{Level, Logger};
@@ -25,7 +23,6 @@ pub use runtime::{parse_domain_id, NodeRuntime, RuntimeOptions, TransportParams,
 pub use shutdown::Shutdown;
 pub use topics::{QosClass, TopicSpec, ALL_TOPICS};
 pub use transfer::{LargePublisher, LargeSubscription, TransferInfo};
-pub use workers::{Heartbeat, WorkerDirectory, WorkerTable};
 
 /// Re-exported so nodes use the same versions.
 pub use ros2_client;

@@ -358,4 +358,11 @@ mod tests {
         assert_eq!(PROGRESS.qos.profile().history, History::KeepLast { depth: 32 });
         assert_eq!(WORKERS.qos.profile().durability, Durability::Volatile);
     }
+
+    #[test]
+    fn the_readme_lists_the_topics_as_this_table_has_them() {
+        let readme = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../../README.md")).unwrap();
+        let table = topics_markdown();
+        assert!(readme.contains(&table), "README.md must contain the topic table exactly:\n{table}");
+    }
 }
