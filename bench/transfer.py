@@ -6,7 +6,7 @@ ratios (time and peak memory) for the README.
 
 Runs itself inside a private network namespace (DDS discovery must not leave the machine):
 
-    sudo ./bench/transfer.py [--target DIR] [--repeat 3]
+    sudo ./bench/transfer.py [--target DIR] [--repeat 3] [--profile debug|release]
 """
 import argparse
 import os
@@ -75,10 +75,12 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--target", default=os.environ.get("CARGO_TARGET_DIR", "target"))
     ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--profile", default="debug", help="debug (the workspace's dev profile is optimised, opt-level 2) or release")
     args = ap.parse_args()
-    probe = os.path.join(args.target, "release", "vt-ros-probe")
+    probe = os.path.join(args.target, args.profile, "vt-ros-probe")
     if not os.path.exists(probe):
-        subprocess.run(["cargo", "build", "--release", "-p", "vt-ros", "--bin", "vt-ros-probe"], check=True)
+        flags = ["--release"] if args.profile == "release" else []
+        subprocess.run(["cargo", "build", *flags, "-p", "vt-ros", "--bin", "vt-ros-probe"], check=True)
     print("| payload | DDS (vt-ros) | TCP copy | time ratio | peak RSS sender+receiver DDS / TCP | memory ratio |")
     print("|---|---|---|---|---|---|")
     for k, mib in enumerate(SIZES_MIB):
