@@ -5,6 +5,6 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 out=${1:-out/default}
-cargo build --release --bin valvetrack
+cargo build --release --workspace --bins   # valvetrack and the node binaries it starts
 bin=${CARGO_TARGET_DIR:-target}/release/valvetrack
 "$bin" run --out "$out"

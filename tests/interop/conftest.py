@@ -13,7 +13,7 @@ BIN = os.environ.get("VALVETRACK_BIN") or str(
 
 def run(*args, check=True):
     """Runs valvetrack with `args`; returns the CompletedProcess (text mode)."""
-    proc = subprocess.run([BIN, "--quiet", *map(str, args)], capture_output=True, text=True)
+    proc = subprocess.run([BIN, "--quiet", *map(str, args)], capture_output=True, text=True, encoding="utf-8")
     if check and proc.returncode != 0:
         raise AssertionError(
             f"valvetrack {' '.join(map(str, args))} failed ({proc.returncode}):\n{proc.stderr}"

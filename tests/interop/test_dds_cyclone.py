@@ -30,6 +30,9 @@ from cyclonedds.util import duration  # noqa: E402
 
 import ros_msgs  # noqa: E402
 
+# Cyclone's C library sets the process locale to "C" (ASCII); every subprocess in these tests
+# decodes its output as UTF-8 explicitly for that reason.
+
 REPO = Path(__file__).resolve().parents[2]
 QUICK = """{
   "medial": {"edge_mm": 1.5},
@@ -84,7 +87,7 @@ def test_cyclone_decodes_our_volume_and_mesh_and_its_case_request_is_run(binary,
         [BIN, "launch", "launch_configs/cohort.yaml",
          "--set", "coordinator.cases=[]", "--set", "coordinator.exit_when_done=false",
          "--set", f"coordinator.out={out}", "--set", f"coordinator.params={params}"],
-        cwd=REPO, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+        cwd=REPO, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, encoding="utf-8",
     )
     try:
         time.sleep(3)  # discovery both ways before the case starts (the chunk topic is volatile)

@@ -58,7 +58,7 @@ def record_sample():
 def finished(record_sample, tmp_path_factory):
     out = tmp_path_factory.mktemp("rec") / "sample"
     proc = subprocess.run([record_sample, str(out), "--messages", str(MESSAGES)],
-                          capture_output=True, text=True, check=True)
+                          capture_output=True, text=True, encoding="utf-8", check=True)
     assert proc.stdout.strip().splitlines()[-1].startswith(f"finished messages {MESSAGES} ")
     return out
 
@@ -153,7 +153,7 @@ def read_chunk_lines(proc, want_chunks, timeout_s=60):
 
 def test_sigkill_leaves_every_completed_chunk_readable(record_sample, tmp_path):
     out = tmp_path / "killed"
-    proc = subprocess.Popen([record_sample, str(out), "--slow"], stdout=subprocess.PIPE, text=True)
+    proc = subprocess.Popen([record_sample, str(out), "--slow"], stdout=subprocess.PIPE, text=True, encoding="utf-8")
     try:
         chunks, committed = read_chunk_lines(proc, 3)
     finally:
