@@ -8,7 +8,8 @@
 //!
 //! What a comparison leaves out, and why: the header of every message (stamps, run ids;
 //! `content_hash` excludes it by definition); `outcome.duration_s` of a step's message (the
-//! wall time the step took in the run); for the report, `out_dir` (the audit writes the
+//! wall time the step took in the run: `content_hash` zeroes it, and it is adopted here only
+//! so the difference report does not list it); for the report, `out_dir` (the audit writes the
 //! report's files into a temporary directory, not over the run's outputs) and report.json's
 //! `timings_s` (the wall times of the run's steps). The audit puts the recorded values of
 //! these into the re-computed message before hashing, so everything else must match bit for

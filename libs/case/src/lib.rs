@@ -15,7 +15,7 @@ pub use case::{Case, ImageRef};
 pub use check::{check_case, CaseSummary, FileSummary, GridSummary, LeafletSummary};
 pub use error::{CaseError, GridSide, Warning};
 pub use load::{
-    effective_pressure_mmhg, effective_thickness_mm, load_manifest, parse_manifest, save_manifest, validate_manifest,
-    MANIFEST_KEYS, PLAUSIBLE_PRESSURE_MMHG, PLAUSIBLE_THICKNESS_MM,
+    effective_pressure_mmhg, effective_thickness_mm, load_manifest, manifest_path, parse_manifest, save_manifest,
+    validate_manifest, MANIFEST_KEYS, PLAUSIBLE_PRESSURE_MMHG, PLAUSIBLE_THICKNESS_MM,
 };
 pub use manifest::{Group, Manifest, Modality};

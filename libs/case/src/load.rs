@@ -37,6 +37,15 @@ pub fn effective_pressure_mmhg(manifest: &Manifest) -> f64 {
     manifest.pressure_mmhg.unwrap_or_else(|| manifest.group.default_pressure_mmhg())
 }
 
+/// The manifest of a case given as its directory (then `DIR/case.yaml`) or as the manifest itself.
+pub fn manifest_path(path: &Path) -> std::path::PathBuf {
+    if path.is_dir() {
+        path.join("case.yaml")
+    } else {
+        path.to_path_buf()
+    }
+}
+
 /// Reads and validates `case.yaml`. Unknown keys and implausible values are warnings.
 pub fn load_manifest(path: impl AsRef<Path>) -> Result<(Manifest, Vec<Warning>), CaseError> {
     let path = path.as_ref();

@@ -71,6 +71,17 @@ impl<T> Volume<T> {
         Volume::from_vec(geometry, self.data)
     }
 
+    /// The volume whose voxel `i` (linear index, x fastest) is `f(i)`, computed in parallel.
+    /// Cannot fail: it makes exactly one value per voxel.
+    pub fn from_index_fn<F: Fn(usize) -> T + Sync + Send>(geometry: Geometry, f: F) -> Volume<T>
+    where
+        T: Send,
+    {
+        use rayon::prelude::*;
+        let data = (0..geometry.len()).into_par_iter().map(f).collect();
+        Volume { geometry, data }
+    }
+
     /// Applies `f` to every voxel (in parallel; order-independent so deterministic).
     pub fn map<U: Send, F: Fn(&T) -> U + Sync + Send>(&self, f: F) -> Volume<U>
     where

@@ -192,7 +192,7 @@ impl Coordinator {
     /// Queues the case at `path` (a directory or its case.yaml), named by its manifest;
     /// `out` overrides where its files go (a CaseRequest's out_dir).
     fn add_case(&mut self, path: &str, out: Option<&str>, request_id: Option<&str>) -> anyhow::Result<String> {
-        let manifest = manifest_path(Path::new(path));
+        let manifest = vt_case::manifest_path(Path::new(path));
         let (case, _) = vt_case::Case::load(&manifest).with_context(|| format!("case {path}"))?;
         let id = case.manifest.case_id.clone();
         let out = match out {
@@ -372,12 +372,4 @@ fn summary_line(case: &str, worker: &str, ok: bool, report: &CaseReport) -> Stri
         line += &format!(" ({} step error(s): {})", report.errors.len(), report.errors.join("; "));
     }
     line
-}
-
-fn manifest_path(path: &Path) -> PathBuf {
-    if path.is_dir() {
-        path.join("case.yaml")
-    } else {
-        path.to_path_buf()
-    }
 }

@@ -5,7 +5,7 @@
 //! action's result once case/report has it.
 
 use std::collections::{BTreeMap, HashMap};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::ExitCode;
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
@@ -256,7 +256,7 @@ async fn read_case(goal: &ProcessCaseGoal, node: &str) -> Result<vt_graph::CaseI
             text => serde_json::from_str(text).map_err(|e| format!("the goal's parameters are not valid: {e}"))?,
         };
         let (case, _warnings) =
-            vt_case::Case::load(manifest_path(Path::new(&goal.case_path))).map_err(|e| e.to_string())?;
+            vt_case::Case::load(vt_case::manifest_path(Path::new(&goal.case_path))).map_err(|e| e.to_string())?;
         if !goal.case_id.is_empty() && case.manifest.case_id != goal.case_id {
             return Err(format!(
                 "{} holds case {}, the goal asked for case {}",
@@ -266,15 +266,6 @@ async fn read_case(goal: &ProcessCaseGoal, node: &str) -> Result<vt_graph::CaseI
         vt_graph::ingest(&case, &params, Path::new(&goal.out_dir), &goal.run_id, &node).map_err(|e| e.to_string())
     };
     tokio::task::spawn_blocking(read).await.map_err(|e| format!("reading the case crashed: {e}"))?
-}
-
-/// A case directory's manifest, or the manifest path itself.
-fn manifest_path(path: &Path) -> PathBuf {
-    if path.is_dir() {
-        path.join("case.yaml")
-    } else {
-        path.to_path_buf()
-    }
 }
 
 fn host_name() -> String {

@@ -135,6 +135,8 @@ async fn run(mut rt: NodeRuntime) -> anyhow::Result<()> {
         let (steps, strains, reports) = (steps.clone(), strains.clone(), reports.clone());
         tokio::spawn(async move {
             let info = case.info.clone();
+            // Shared by the two steps (the tracking result is tens of MB): no copies.
+            let (model, closure, tracking) = (Arc::new(model), Arc::new(closure), Arc::new(tracking));
             let (m, c, t, step_info) = (model.clone(), closure.clone(), tracking.clone(), info.clone());
             let Some(strain) =
                 steps.run("strain", &info, move |ctx| vt_graph::strain(ctx, &step_info, &m, &c, &t)).await

@@ -38,11 +38,13 @@ impl TissueVolumes {
     /// Leaflet segmentation: the leaflet label where the leaflet fraction is at least
     /// `min_fraction` (0.5 gives the voxels whose centre half lies in the leaflet), else 0.
     pub fn leaflet_label_map(&self, min_fraction: f32) -> LabelVolume {
-        let data = (0..self.geometry().len())
-            .into_par_iter()
-            .map(|i| if self.leaflet.data()[i] >= min_fraction { self.leaflet_label.data()[i] } else { 0 })
-            .collect();
-        LabelVolume::from_vec(self.geometry().clone(), data).expect("one label per voxel of the grid")
+        LabelVolume::from_index_fn(self.geometry().clone(), |i| {
+            if self.leaflet.data()[i] >= min_fraction {
+                self.leaflet_label.data()[i]
+            } else {
+                0
+            }
+        })
     }
 }
 
@@ -100,18 +102,15 @@ fn sample(anatomies: &[&dyn Anatomy], grid: &Geometry) -> TissueVolumes {
             v
         })
         .collect();
-    let field = |a: usize| {
-        let data = voxels.par_iter().map(|v| v.fractions[a]).collect();
-        GrayVolume::from_vec(grid.clone(), data).expect("one value per voxel of the grid")
-    };
-    let labels = voxels.par_iter().map(|v| v.label).collect();
+    // `voxels` has one entry per voxel of `grid` (made from its indices above).
+    let field = |a: usize| GrayVolume::from_index_fn(grid.clone(), |i| voxels[i].fractions[a]);
     TissueVolumes {
         leaflet: field(0),
         wall: field(1),
         myocardium: field(2),
         fat: field(3),
         leaflet_normal: voxels.par_iter().map(|v| v.normal).collect(),
-        leaflet_label: LabelVolume::from_vec(grid.clone(), labels).expect("one label per voxel of the grid"),
+        leaflet_label: LabelVolume::from_index_fn(grid.clone(), |i| voxels[i].label),
     }
 }
 

@@ -440,23 +440,19 @@ fn lag1(kernel: &[f32]) -> f64 {
 
 /// Envelope on the output grid: zero outside the sector.
 fn scan_convert(field: &[[f32; 2]], polar: &PolarGrid, psf: &BeamPsf, grid: &Geometry, sector: &Sector) -> GrayVolume {
-    let data = (0..grid.len())
-        .into_par_iter()
-        .map(|idx| {
-            let x = grid.index_to_world(idx);
-            let p = sector.beam_point(&x);
-            if !sector.contains(&p) {
-                return 0.0;
-            }
-            let f = polar.fractional_index(&p);
-            let z = polar.interpolate(field, f);
-            let ir = (f[0].round().max(0.0) as usize).min(polar.nr - 1);
-            let frac = f.map(|v| v - v.floor());
-            let variance = psf.interpolation_variance(ir, frac);
-            ((z[0] as f64).hypot(z[1] as f64) / variance.sqrt()) as f32
-        })
-        .collect();
-    GrayVolume::from_vec(grid.clone(), data).expect("one value per voxel of the grid")
+    GrayVolume::from_index_fn(grid.clone(), |idx| {
+        let x = grid.index_to_world(idx);
+        let p = sector.beam_point(&x);
+        if !sector.contains(&p) {
+            return 0.0;
+        }
+        let f = polar.fractional_index(&p);
+        let z = polar.interpolate(field, f);
+        let ir = (f[0].round().max(0.0) as usize).min(polar.nr - 1);
+        let frac = f.map(|v| v - v.floor());
+        let variance = psf.interpolation_variance(ir, frac);
+        ((z[0] as f64).hypot(z[1] as f64) / variance.sqrt()) as f32
+    })
 }
 
 /// Trilinear interpolation on a voxel grid, clamping to the edge voxels.
