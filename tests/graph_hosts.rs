@@ -80,25 +80,30 @@ fn a_cohort_on_three_hosts_finishes_every_case_once_when_a_worker_is_killed() {
     let mut coordinator = Hosts::spawn(&mut coord_cmd);
     let log = lines_of(&mut coordinator, "coordinator");
 
-    // Kill w1 as soon as it has started a case (and before that case can have finished).
+    // Kill the first worker that starts a case, 2 s into it (before that case can have
+    // finished); whichever was discovered first, the other must then finish everything.
     let start = Instant::now();
     let mut seen = Vec::new();
-    let killed_case = loop {
+    let (killed_case, killed, survivor) = loop {
         let line = log.recv_timeout(Duration::from_secs(120)).expect("the coordinator hands out a case within 2 min");
         seen.push(line.clone());
-        if let Some(rest) = line.split("case ").nth(1).filter(|_| line.contains("→ w1")) {
-            std::thread::sleep(Duration::from_secs(2));
-            hosts.kill_all("w1");
-            break rest.split_whitespace().next().unwrap().to_string();
-        }
+        let Some(rest) = line.split("case ").nth(1) else { continue };
+        let Some(k) = ["w1", "w2"].iter().position(|w| line.contains(&format!("→ {w} "))) else { continue };
+        std::thread::sleep(Duration::from_secs(2));
+        hosts.kill_all(["w1", "w2"][k]);
+        break (rest.split_whitespace().next().unwrap().to_string(), k, ["w2", "w1"][k]);
     };
-    let _ = workers[0].wait();
+    let _ = workers[killed].wait();
 
     let status = loop {
         if let Some(status) = coordinator.try_wait().unwrap() {
             break status;
         }
-        assert!(start.elapsed() < Duration::from_secs(600), "the cohort did not finish within 10 min");
+        assert!(
+            start.elapsed() < Duration::from_secs(300),
+            "the cohort did not finish within 5 min:\n{}",
+            seen.join("\n")
+        );
         while let Ok(line) = log.try_recv() {
             seen.push(line);
         }
@@ -107,17 +112,19 @@ fn a_cohort_on_three_hosts_finishes_every_case_once_when_a_worker_is_killed() {
     while let Ok(line) = log.recv_timeout(Duration::from_millis(500)) {
         seen.push(line);
     }
-    let _ = workers[1].kill();
-    let _ = workers[1].wait();
+    let _ = workers[1 - killed].kill();
+    let _ = workers[1 - killed].wait();
     assert!(status.success(), "coordinator failed:\n{}", seen.join("\n"));
 
-    // w1 was lost and its case went back to the queue, then ran on w2.
-    assert!(seen.iter().any(|l| l.contains("worker w1 lost")), "{}", seen.join("\n"));
+    // The killed worker was lost and its case went back to the queue, then ran on the survivor.
+    let lost = format!("worker {} lost", ["w1", "w2"][killed]);
+    assert!(seen.iter().any(|l| l.contains(&lost)), "{}", seen.join("\n"));
     for case in &cases {
         let id = case_id(case);
         let done: Vec<&String> = seen.iter().filter(|l| l.contains(&format!("case {id} done on"))).collect();
         assert_eq!(done.len(), 1, "case {id} must be reported exactly once:\n{}", seen.join("\n"));
-        assert!(done[0].contains("done on w2") || id != killed_case, "{id} was killed on w1, so w2 finished it");
+        let on_survivor = format!("done on {survivor}");
+        assert!(done[0].contains(&on_survivor) || id != killed_case, "{id} was killed, so {survivor} finished it");
         let report: serde_json::Value =
             serde_json::from_str(&fs::read_to_string(out.join(&id).join("report.json")).unwrap()).unwrap();
         assert_eq!(report["case_id"], id.as_str());
