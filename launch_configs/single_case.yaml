@@ -1,4 +1,4 @@
-# One case on this machine: the five worker nodes and a coordinator that hands them the case, all on a
+# One case on this machine: the five worker nodes, a record node and a coordinator that hands them the case, all on a
 # private DDS domain that only this machine's loopback sees. The coordinator ends the graph when the case
 # has its result; its exit status is the run's.
 #
@@ -16,6 +16,9 @@ nodes:
   - name: ingest
     node: ingest
     parameters: {worker_name: local, max_cases: 1}
+    # The record node is the run's gate: it relays each case/report once it is recorded, so the run
+    # cannot end before its recording holds the report.
+    remappings: {case/report: record/case_report}
   - name: medial
     node: medial
   - name: fesim
@@ -24,6 +27,10 @@ nodes:
     node: register
   - name: strain
     node: strain
+  - name: record
+    node: record
+    parameters:
+      path: ""             # set with --set record.path=DIR (`valvetrack run`: OUT/recording); empty = record nothing
   - name: coordinator
     node: coordinator
     parameters:

@@ -9,10 +9,11 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 root=$PWD
 
-# iproute2 (ip) and util-linux (unshare) make the private networks the DDS tests run in.
-if ! command -v ip >/dev/null || ! command -v unshare >/dev/null; then
-    echo "== installing iproute2 and util-linux"
-    apt-get update -qq && apt-get install -y -qq iproute2 util-linux
+# iproute2 (ip) and util-linux (unshare) make the private networks the DDS tests run in;
+# libssl-dev and pkg-config build openssl-sys (DDS Security: RustDDS's `security` feature).
+if ! command -v ip >/dev/null || ! command -v unshare >/dev/null || ! pkg-config --exists openssl 2>/dev/null; then
+    echo "== installing iproute2, util-linux, libssl-dev and pkg-config"
+    apt-get update -qq && apt-get install -y -qq iproute2 util-linux libssl-dev pkg-config
 fi
 
 venv=${VALVETRACK_VENV:-$root/.venv}

@@ -45,6 +45,10 @@ enum Command {
     Cohort(commands::cohort::Args),
     Launch(commands::launch::Args),
     Audit(commands::audit::Args),
+    Anonymise(commands::anonymise::Args),
+    Keystore(commands::keystore::Args),
+    #[cfg(feature = "rerun")]
+    View(commands::view::Args),
 }
 
 fn main() -> ExitCode {
@@ -63,6 +67,10 @@ fn main() -> ExitCode {
         Command::Run(a) => commands::run::run(a, &bars),
         Command::Cohort(a) => commands::cohort::run(a),
         Command::Audit(a) => commands::audit::run(a),
+        Command::Anonymise(a) => commands::anonymise::run(a),
+        Command::Keystore(a) => commands::keystore::run(a),
+        #[cfg(feature = "rerun")]
+        Command::View(a) => commands::view::run(a),
         // Its own exit codes: 1 a node failed, 2 a bad launch file.
         Command::Launch(a) => return commands::launch::run(a),
     };

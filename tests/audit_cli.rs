@@ -120,6 +120,7 @@ fn a_recorded_run_audits_bit_exact_and_damage_names_its_step() {
             ("/vt/fe/closure", "valvetrack_msgs/msg/FeClosure", 1),
             ("/vt/tracking/result", "valvetrack_msgs/msg/TrackingResult", 1),
             ("/vt/strain/result", "valvetrack_msgs/msg/StrainResult", 1),
+            ("/vt/strain/marker", "visualization_msgs/msg/Marker", 1),
             ("/vt/case/report", "valvetrack_msgs/msg/CaseReport", 1),
         ]
     );
@@ -133,7 +134,7 @@ fn a_recorded_run_audits_bit_exact_and_damage_names_its_step() {
     // Clean: every step re-computes to the recorded hash.
     let table = ok(&valvetrack(&[&"audit", &rec]));
     let clean = rows(&table);
-    assert_eq!(clean.len(), 11, "{table}");
+    assert_eq!(clean.len(), 12, "{table}");
     for step in ["direct", "medial", "fe", "tracking", "strain", "report"] {
         let r = row(&clean, step);
         assert_eq!((r.verdict.as_str(), &r.recomputed), ("match", &r.recorded), "{table}");
@@ -164,7 +165,9 @@ fn a_recorded_run_audits_bit_exact_and_damage_names_its_step() {
     let expected = format!("exact.areal: 1 of {} elements differ, max |difference| {ulp:.6e}", m.exact.areal.len());
     assert!(table.contains(&expected), "{expected}\n{table}");
     assert!(stderr.contains("step strain (") && stderr.contains("CORRUPT"), "{stderr}");
-    assert_eq!(rows(&table).iter().filter(|r| r.verdict != "input ok" && r.verdict != "not re-run").count(), 1);
+    // Only the strain step's rows (the strain result, and the marker made from it) are not ok.
+    let not_ok: Vec<_> = rows(&table).into_iter().filter(|r| r.verdict != "input ok" && r.verdict != "not re-run").collect();
+    assert!(!not_ok.is_empty() && not_ok.iter().all(|r| r.step == "strain"), "{table}");
 
     // The same flip, re-sealed so the message hashes to itself: re-computation catches it,
     // and the report, made from the original, no longer points at a recorded message.
@@ -214,8 +217,6 @@ fn audit_of_a_missing_recording_or_unknown_step_is_an_error() {
     let (_, stderr) = failed(&valvetrack(&[&run[..], &[&"--record", &taken]].concat()));
     assert!(stderr.contains("already holds files"), "{stderr}");
     assert!(!out.join("report.json").exists());
-    let without = valvetrack(&[&"run", &case.join("case.yaml"), &"--out", &out, &"--record", &taken]);
-    assert_eq!(without.status.code(), Some(2), "--record needs --in-process");
 
     let (_, stderr) = failed(&valvetrack(&[&"audit", &tmp.path().join("nothing")]));
     assert!(stderr.contains("nothing"), "{stderr}");

@@ -4,3 +4,4 @@ string step              # direct_registration, medial, annulus, fe, tracking, s
 bool ok
 string error
 float64 duration_s
+ConvergenceSeries[] convergence   # the step's convergence curves, in the order first reported

@@ -50,12 +50,14 @@ pub fn run(args: Args) -> Result<()> {
 
 /// Runs a case through the node steps in this process (vt-graph's in-process graph: the
 /// same files as `run_case` + `write_outputs`) and, unless `record` is `None`, records every
-/// message it made into that directory (the graph's topic names in namespace /vt).
+/// message it made into that directory (the graph's topic names in namespace /vt); without
+/// `images`, the image and label volumes are left out and the metadata says so.
 pub fn run_in_process(
     case: &vt_case::Case,
     params: &PipelineParams,
     out: &Path,
     record: Option<&Path>,
+    images: bool,
     observer: &dyn Observer,
 ) -> Result<vt_report::CaseReport> {
     if let Some(dir) = record {
@@ -69,9 +71,13 @@ pub fn run_in_process(
         .with_context(|| format!("running the pipeline on {}", case.dir.display()))?;
     if let Some(dir) = record {
         let started = std::time::Instant::now();
-        let info =
+        let mut info =
             vt_audit::run_info(&params.canonical_json()?, std::slice::from_ref(&case.manifest.case_id), start_ns);
-        let items = vt_audit::in_process_messages(&log, vt_audit::DEFAULT_NAMESPACE)?;
+        info.images_included = images;
+        let mut items = vt_audit::in_process_messages(&log, vt_audit::DEFAULT_NAMESPACE)?;
+        if !images {
+            items = vt_audit::without_images(items);
+        }
         let summary = vt_audit::record_messages(dir, &info, items)
             .with_context(|| format!("recording the run into {}", dir.display()))?;
         println!(

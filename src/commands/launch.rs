@@ -22,6 +22,10 @@ pub struct Args {
     /// Run the graph in this namespace instead of the file's (each worker on a domain needs its own).
     #[arg(long)]
     namespace: Option<String>,
+    /// Run every node with DDS Security from this SROS2 keystore (enclave = the node's fully qualified
+    /// name, strategy Enforce), as the launch file's `security:` does; every enclave is checked first.
+    #[arg(long, value_name = "KEYSTORE")]
+    secure: Option<PathBuf>,
 }
 
 const EXIT_NODE_FAILED: u8 = 1;
@@ -53,6 +57,9 @@ fn load(args: &Args) -> Result<LaunchFile, vt_launch::LaunchError> {
     }
     for assignment in &args.set {
         file.apply_set(assignment)?;
+    }
+    if let Some(keystore) = &args.secure {
+        file.security = Some(vt_launch::SecuritySpec::enforce(keystore));
     }
     Ok(file)
 }

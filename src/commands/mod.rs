@@ -1,5 +1,6 @@
 //! One module per subcommand.
 
+pub mod anonymise;
 pub mod audit;
 pub mod check;
 pub mod cohort;
@@ -7,6 +8,7 @@ pub mod convert;
 pub mod greedy;
 mod greedy_args;
 pub mod info;
+pub mod keystore;
 pub mod launch;
 pub mod medial;
 pub mod metrics;
@@ -15,6 +17,8 @@ pub mod register;
 mod registration_steps;
 pub mod run;
 pub mod simulate;
+#[cfg(feature = "rerun")]
+pub mod view;
 
 use std::path::Path;
 

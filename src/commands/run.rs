@@ -41,13 +41,34 @@ pub struct Args {
     /// Run the steps in this process instead of on the node graph.
     #[arg(long)]
     in_process: bool,
-    /// With --in-process: record every message of the run into this directory (default:
-    /// OUT/recording; `valvetrack audit` re-computes it).
-    #[arg(long, value_name = "PATH", conflicts_with = "no_record", requires = "in_process")]
+    /// Record every message of the run into this directory (default: OUT/recording;
+    /// `valvetrack audit` re-computes it). On the graph, its record node writes it.
+    #[arg(long, value_name = "PATH", conflicts_with = "no_record")]
     record: Option<PathBuf>,
-    /// With --in-process: do not record the run.
-    #[arg(long, requires = "in_process")]
+    /// Do not record the run.
+    #[arg(long)]
     no_record: bool,
+    /// With --in-process: record meshes, transforms and results only, without the image and
+    /// label volumes (the recording's metadata says images_included: false).
+    #[arg(long, requires = "in_process", conflicts_with = "no_record")]
+    no_images: bool,
+    /// Run the graph with DDS Security from this SROS2 keystore (`valvetrack keystore`; one enclave per
+    /// node: /vt/ingest, /vt/medial, /vt/fesim, /vt/register, /vt/strain, /vt/coordinator).
+    #[arg(long, value_name = "KEYSTORE", conflicts_with = "in_process")]
+    secure: Option<PathBuf>,
+    /// Also show the run in Rerun, written to this .rrd file (on the graph: an inspect node
+    /// logs the messages live; --in-process: the run's recording is logged, as `valvetrack view`).
+    #[cfg(feature = "rerun")]
+    #[arg(long, value_name = "FILE.rrd", conflicts_with_all = ["rerun_connect", "rerun_spawn", "no_record"])]
+    rerun: Option<PathBuf>,
+    /// Also show the run in a running Rerun viewer or server (rerun+http://127.0.0.1:9876/proxy).
+    #[cfg(feature = "rerun")]
+    #[arg(long, value_name = "URL", conflicts_with_all = ["rerun_spawn", "no_record"])]
+    rerun_connect: Option<String>,
+    /// Also show the run in a Rerun viewer started from PATH (needs a display).
+    #[cfg(feature = "rerun")]
+    #[arg(long, conflicts_with = "no_record")]
+    rerun_spawn: bool,
 }
 
 /// The paper's parameters, or those of a JSON file (any subset of parameters.json's keys).
@@ -82,11 +103,26 @@ pub fn run(args: Args, observer: &dyn Observer) -> Result<()> {
     for w in &warnings {
         eprintln!("warning: {w}");
     }
+    #[cfg(feature = "rerun")]
+    let rerun = super::view::rerun_sink(args.rerun.as_deref(), args.rerun_connect.as_deref(), args.rerun_spawn);
     let report = if args.in_process {
         let record = (!args.no_record).then(|| args.record.clone().unwrap_or_else(|| args.out.join("recording")));
-        super::audit::run_in_process(&case, &params, &args.out, record.as_deref(), observer)?
+        let report = super::audit::run_in_process(&case, &params, &args.out, record.as_deref(), !args.no_images, observer)?;
+        #[cfg(feature = "rerun")]
+        if let (Some(sink), Some(record)) = (&rerun, &record) {
+            super::view::view(record, sink)?;
+        }
+        report
     } else {
-        run_on_graph(&manifest, &args.out, &params)?
+        let mut graph = graph_file()?;
+        graph.security = args.secure.as_deref().map(vt_launch::SecuritySpec::enforce);
+        #[cfg(feature = "rerun")]
+        let graph = match &rerun {
+            Some(sink) => super::view::with_inspect_node(graph, sink)?,
+            None => graph,
+        };
+        let record = (!args.no_record).then(|| args.record.clone().unwrap_or_else(|| args.out.join("recording")));
+        run_on_graph(graph, &manifest, &args.out, &params, record.as_deref())?
     };
     print_summary(&report);
     println!("  written to {}", args.out.display());
@@ -96,15 +132,34 @@ pub fn run(args: Args, observer: &dyn Observer) -> Result<()> {
 /// The single-case launch file, built in so the binary runs anywhere.
 const SINGLE_CASE_GRAPH: &str = include_str!("../../launch_configs/single_case.yaml");
 
-/// Runs the case on the single-case node graph and reads back its report.
-fn run_on_graph(manifest: &Path, out: &Path, params: &PipelineParams) -> Result<vt_report::CaseReport> {
+/// The built-in single-case graph.
+fn graph_file() -> Result<vt_launch::LaunchFile> {
+    Ok(vt_launch::LaunchFile::from_str(SINGLE_CASE_GRAPH, "single_case.yaml (built in)")?)
+}
+
+/// Runs the case on `graph` (the single-case node graph) and reads back its report.
+fn run_on_graph(
+    mut graph: vt_launch::LaunchFile,
+    manifest: &Path,
+    out: &Path,
+    params: &PipelineParams,
+    record: Option<&Path>,
+) -> Result<vt_report::CaseReport> {
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     let out = out.canonicalize().with_context(|| format!("resolving {}", out.display()))?;
+    // The graph's record node writes the recording (without a path it only relays the report,
+    // which the graph's ingest waits for: see single_case.yaml).
+    if let Some(dir) = record {
+        if std::fs::read_dir(dir).is_ok_and(|mut entries| entries.next().is_some()) {
+            bail!("{}: already holds files; a recording goes into a new or empty directory (--record)", dir.display());
+        }
+        let dir = std::path::absolute(dir).with_context(|| format!("resolving {}", dir.display()))?;
+        graph.apply_set(&format!("record.path={}", yaml_string(&dir)))?;
+    }
     let manifest = manifest.canonicalize().with_context(|| format!("resolving {}", manifest.display()))?;
     // The coordinator reads the parameters from a file; keep it beside the outputs.
     let params_file = out.join("parameters.request.json");
     vt_atomic_file::write_bytes(&params_file, params.canonical_json()?.as_bytes())?;
-    let mut graph = vt_launch::LaunchFile::from_str(SINGLE_CASE_GRAPH, "single_case.yaml (built in)")?;
     for (key, value) in [
         ("cases", yaml_list(&manifest)),
         ("out", yaml_string(&out)),
@@ -119,6 +174,9 @@ fn run_on_graph(manifest: &Path, out: &Path, params: &PipelineParams) -> Result<
     if !outcome.success() {
         let failed: Vec<String> = outcome.failures().map(|n| format!("{} ({})", n.name, n.describe())).collect();
         bail!("the node graph failed: {}", failed.join(", "));
+    }
+    if let Some(dir) = record {
+        println!("  recorded to {}", dir.display());
     }
     let report = out.join("report.json");
     vt_report::read_report(&report).with_context(|| format!("reading {}", report.display()))

@@ -20,7 +20,10 @@ impl Hosts {
     /// Hosts `names` on 10.77.0.0/24 (the k-th is 10.77.0.k+1), joined by a bridge without
     /// multicast snooping (no IGMP querier here; every host hears every multicast).
     pub fn new(names: &[&str]) -> Hosts {
-        let prefix = format!("vt{}", std::process::id() % 100_000);
+        // Unique per set too, so two tests of one binary (threads of one process) can each make hosts.
+        static SETS: std::sync::atomic::AtomicU32 = std::sync::atomic::AtomicU32::new(0);
+        let set = SETS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        let prefix = format!("vt{}x{set}", std::process::id() % 100_000);
         let hosts = Hosts { prefix: prefix.clone(), names: names.iter().map(|n| n.to_string()).collect() };
         let switch = hosts.ns("sw");
         ip(&["netns", "add", &switch]);
@@ -45,6 +48,25 @@ impl Hosts {
 
     fn ns(&self, name: &str) -> String {
         format!("{}-{name}", self.prefix)
+    }
+
+    /// The switch end of host `name`'s link.
+    fn port(&self, name: &str) -> String {
+        let k = self.names.iter().position(|n| n == name).expect("a host of this set");
+        format!("{}p{k}", self.prefix)
+    }
+
+    /// Cuts host `name` off the network (its cable pulled at the switch): the host keeps its
+    /// address and its own processes keep talking among themselves.
+    #[allow(dead_code)]
+    pub fn cut(&self, name: &str) {
+        ip(&["-n", &self.ns("sw"), "link", "set", &self.port(name), "down"]);
+    }
+
+    /// Plugs host `name` back in.
+    #[allow(dead_code)]
+    pub fn restore(&self, name: &str) {
+        ip(&["-n", &self.ns("sw"), "link", "set", &self.port(name), "up"]);
     }
 
     /// A command that runs on host `name`.

@@ -217,6 +217,7 @@ RUN_TOPICS = {
     "/vt/fe/closure": "valvetrack_msgs/msg/FeClosure",
     "/vt/tracking/result": "valvetrack_msgs/msg/TrackingResult",
     "/vt/strain/result": "valvetrack_msgs/msg/StrainResult",
+    "/vt/strain/marker": "visualization_msgs/msg/Marker",
     "/vt/case/report": "valvetrack_msgs/msg/CaseReport",
 }
 
@@ -265,7 +266,9 @@ def test_mcap_ros2_support_decodes_every_message_of_a_run(run_recording):
         assert reader.get_summary().statistics.message_count == len(RUN_TOPICS)
     assert {topic: name for topic, (name, _) in decoded.items()} == RUN_TOPICS
     msgs = {topic: msg for topic, (_, msg) in decoded.items()}
-    for msg in msgs.values():
+    for topic, msg in msgs.items():
+        if topic == "/vt/strain/marker":  # a std_msgs/Header (test_foxglove.py checks it)
+            continue
         assert msg.header.case_id == report["case_id"] and msg.header.header.frame_id == "ras"
         assert len(msg.header.provenance.content_hash) == 64
     info = msgs["/vt/case/info"]

@@ -15,6 +15,7 @@
 //! these into the re-computed message before hashing, so everything else must match bit for
 //! bit. The report step also reads the phantom's `truth/` next to the case (`case_dir`), which
 //! is not a message: without it the re-computed report has no truth comparison and differs.
+//! A recording made without images is audited as `no_images.rs` says.
 
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -25,7 +26,9 @@ use vt_msgs::CaseInfo;
 use vt_record::Recording;
 
 use crate::diff::differences;
+use crate::marker::{audit_marker, belongs_to_a_run, decode_marker, RecordedMarker};
 use crate::message::CaseMsg;
+use crate::no_images::Unrecorded;
 use crate::report::{AuditReport, RunAudit, StepAudit, Verdict};
 use crate::steps::{recompute, RunMessages, Step};
 use crate::topics::topic_for_name;
@@ -66,6 +69,7 @@ pub fn audit(path: &Path, options: &AuditOptions) -> Result<AuditReport, AuditEr
     }
     let mut runs: BTreeMap<(String, String), Vec<Recorded>> = BTreeMap::new();
     let mut ignored: BTreeMap<String, u64> = BTreeMap::new();
+    let mut markers: Vec<RecordedMarker> = Vec::new();
     for message in recording.messages() {
         let message = message?;
         let topic_info = &recording.topics()[message.topic_index];
@@ -73,6 +77,18 @@ pub fn audit(path: &Path, options: &AuditOptions) -> Result<AuditReport, AuditEr
             *ignored.entry(message.topic.to_string()).or_default() += 1;
             continue;
         };
+        if topic.role == roles::STRAIN_MARKER {
+            match decode_marker(&message.topic, &message.data) {
+                Ok(marker) => markers.push(RecordedMarker {
+                    topic: message.topic.to_string(),
+                    log_time_ns: message.log_time_ns,
+                    bytes: message.data.to_vec(),
+                    marker,
+                }),
+                Err(e) => report.problems.push(format!("step strain ({}): {e}: it cannot be audited", topic.role)),
+            }
+            continue;
+        }
         let decoded = match CaseMsg::decode(&message.topic, topic.type_name, &message.data) {
             Ok(Some(m)) => m,
             Ok(None) => continue,
@@ -94,9 +110,18 @@ pub fn audit(path: &Path, options: &AuditOptions) -> Result<AuditReport, AuditEr
     if runs.is_empty() && report.problems.is_empty() {
         return Err(AuditError::NoCaseMessages(path.display().to_string()));
     }
+    for m in markers.iter().filter(|m| !belongs_to_a_run(m, runs.values().flatten())) {
+        report.problems.push(format!(
+            "{} at log time {} ns shows no recorded strain result (case `{}`)",
+            m.topic, m.log_time_ns, m.marker.ns
+        ));
+    }
     let recording_parameters = recording.info().map(|i| i.parameters_json.clone()).filter(|p| !p.is_empty());
+    report.images_included = recording.info().is_none_or(|i| i.images_included);
     for ((case_id, run_id), messages) in runs {
-        report.runs.push(audit_run(case_id, run_id, &messages, recording_parameters.as_deref(), options)?);
+        let parameters = recording_parameters.as_deref();
+        let images = report.images_included;
+        report.runs.push(audit_run(case_id, run_id, &messages, &markers, parameters, options, images)?);
     }
     Ok(report)
 }
@@ -122,10 +147,13 @@ fn audit_run(
     case_id: String,
     run_id: String,
     messages: &[Recorded],
+    markers: &[RecordedMarker],
     recording_parameters: Option<&str>,
     options: &AuditOptions,
+    images_included: bool,
 ) -> Result<RunAudit, AuditError> {
     let (chosen, duplicates) = by_role(messages);
+    let unrecorded = Unrecorded { images_included, chosen: &chosen };
     let mut run = RunAudit { case_id: case_id.clone(), run_id: run_id.clone(), ..Default::default() };
     let info = chosen.get(roles::INFO).and_then(|r| match &r.message {
         CaseMsg::Info(i) => Some(i),
@@ -137,19 +165,23 @@ fn audit_run(
     for step in Step::ALL {
         for &role in step.outputs() {
             let Some(recorded) = chosen.get(role) else {
-                if is_expected(step, role, info) {
+                if unrecorded.role(role) && is_expected(step, role, info) {
+                    run.steps.push(StepAudit::not_recorded(step, role));
+                } else if is_expected(step, role, info) {
                     run.steps.push(StepAudit::missing(step, role));
                 }
                 continue;
             };
             let mut row = StepAudit::new(step, recorded);
             row.problems.extend(duplicates.iter().filter(|(r, _)| *r == role).map(|(_, p)| p.clone()));
-            check_chain(step, recorded, info, &chosen, messages, &mut row);
+            check_chain(step, recorded, info, &chosen, messages, &unrecorded, &mut row);
             let selected = options.steps.is_empty() || options.steps.contains(&step);
+            let absent = unrecorded.inputs(step, info);
             match (&params, step) {
                 (_, Step::Ingest) => {}
                 (_, _) if !selected => row.verdict = row.verdict.or(Some(Verdict::NotRerun)),
                 (None, _) => row.verdict = row.verdict.or(Some(Verdict::NotRun)),
+                (Some(_), _) if !absent.is_empty() => row.inputs_not_recorded(&absent),
                 (Some(params), _) => {
                     let ctx = StepContext {
                         case_id: &case_id,
@@ -163,6 +195,10 @@ fn audit_run(
                 }
             }
             run.steps.push(row.finish());
+        }
+        if step == Step::Strain {
+            let rerun = options.steps.is_empty() || options.steps.contains(&step);
+            run.steps.extend(audit_marker(&chosen, markers, rerun)?);
         }
     }
     Ok(run)
@@ -232,20 +268,24 @@ fn check_chain(
     info: Option<&CaseInfo>,
     chosen: &BTreeMap<&'static str, &Recorded>,
     messages: &[Recorded],
+    unrecorded: &Unrecorded,
     row: &mut StepAudit,
 ) {
     let given = &recorded.message.header().provenance.input_hashes;
-    for hash in given {
-        if !messages.iter().any(|m| m.claimed_hash() == hash) {
+    let expected_roles = info.map(|i| step.expected_inputs(i));
+    // The position of a volume a recording without images left out: its hash cannot be looked up.
+    let unrecorded_at = |n: usize| expected_roles.as_ref().and_then(|r| r.get(n)).is_some_and(|r| unrecorded.role(r));
+    for (n, hash) in given.iter().enumerate() {
+        if !messages.iter().any(|m| m.claimed_hash() == hash) && !unrecorded_at(n) {
             row.problems.push(format!("input hash {} is not a recorded message of this run", short(hash)));
             row.chain_ok = false;
         }
     }
-    let Some(info) = info else { return };
-    let expected_roles = step.expected_inputs(info);
+    let Some(expected_roles) = &expected_roles else { return };
     let expected: Vec<Option<&str>> =
         expected_roles.iter().map(|role| chosen.get(role).map(|r| r.claimed_hash())).collect();
-    let matches = expected.len() == given.len() && expected.iter().zip(given).all(|(e, g)| *e == Some(g.as_str()));
+    let matches = expected.len() == given.len()
+        && expected.iter().zip(given).enumerate().all(|(n, (e, g))| *e == Some(g.as_str()) || unrecorded_at(n));
     if !matches {
         let named: Vec<String> = given
             .iter()

@@ -51,7 +51,11 @@ impl std::fmt::Display for FieldDifference {
 /// Every field in which `recomputed` differs from `recorded` (empty when they agree in every
 /// field but the headers).
 pub fn differences(recorded: &CaseMsg, recomputed: &CaseMsg) -> Result<Vec<FieldDifference>, AuditError> {
-    let (a, b) = (recorded.flatten()?, recomputed.flatten()?);
+    Ok(field_differences(&recorded.flatten()?, &recomputed.flatten()?))
+}
+
+/// Every field in which the flattened message `b` differs from `a`.
+pub(crate) fn field_differences(a: &BTreeMap<String, Leaf>, b: &BTreeMap<String, Leaf>) -> Vec<FieldDifference> {
     let mut keys: Vec<&String> = a.keys().chain(b.keys()).collect();
     keys.sort();
     keys.dedup();
@@ -62,7 +66,7 @@ pub fn differences(recorded: &CaseMsg, recomputed: &CaseMsg) -> Result<Vec<Field
         match (x, y) {
             (Leaf::Numbers(p), Leaf::Numbers(q)) => compare_numbers(key, p, q, &mut out),
             (Leaf::Bytes(p), Leaf::Bytes(q)) => {
-                let encoding = volume_encoding(&a, key);
+                let encoding = volume_encoding(a, key);
                 compare_numbers(key, &voxels(p, encoding), &voxels(q, encoding), &mut out);
             }
             (Leaf::Text(p), Leaf::Text(q)) if key.ends_with("report_json") && p.len() == 1 && q.len() == 1 => {
@@ -87,7 +91,7 @@ pub fn differences(recorded: &CaseMsg, recomputed: &CaseMsg) -> Result<Vec<Field
             _ => push_value(key, &Value::from(format!("{x:?}")), &Value::from(format!("{y:?}")), &mut out),
         }
     }
-    Ok(out)
+    out
 }
 
 /// The encoding of a volume's `data` field at `key` (its sibling `encoding`).

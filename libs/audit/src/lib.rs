@@ -19,7 +19,9 @@ mod audit;
 mod diff;
 mod error;
 mod flatten;
+mod marker;
 mod message;
+mod no_images;
 mod record;
 mod report;
 mod rewrite;
@@ -30,7 +32,9 @@ pub use audit::{audit, AuditOptions};
 pub use diff::{differences, Difference, FieldDifference};
 pub use error::AuditError;
 pub use message::CaseMsg;
-pub use record::{host_name, in_process_messages, record_messages, run_info, RecordItem, COMMIT};
+pub use record::{
+    host_name, in_process_messages, is_image_topic, record_messages, run_info, without_images, RecordItem, COMMIT,
+};
 pub use report::{AuditReport, RunAudit, StepAudit, Verdict};
 pub use rewrite::rewrite_recording;
 pub use steps::Step;

@@ -6,6 +6,7 @@ use std::path::Path;
 
 use vt_record::{RecordingInfo, RecordingSummary, RecordingWriter, TopicId};
 
+use crate::marker::decode_marker;
 use crate::message::CaseMsg;
 use crate::topics::{topic_for_name, topic_for_role};
 use crate::AuditError;
@@ -74,6 +75,18 @@ where
 /// One message of a run ready for [`record_messages`].
 pub type RecordItem<'a> = (String, &'static str, u64, &'a [u8]);
 
+/// Whether `topic` (absolute) carries an image or label volume of a case
+/// ([`RecordedTopic::is_image`](crate::RecordedTopic)): what a recording without images leaves out.
+pub fn is_image_topic(topic: &str) -> bool {
+    topic_for_name(topic).is_some_and(|t| t.is_image)
+}
+
+/// The items without the image and label volumes, for a recording made with `--no-images`
+/// (whose [`RecordingInfo::images_included`] is then false): meshes, transforms and results only.
+pub fn without_images(items: Vec<RecordItem<'_>>) -> Vec<RecordItem<'_>> {
+    items.into_iter().filter(|(topic, ..)| !is_image_topic(topic)).collect()
+}
+
 /// vt-graph's in-process message log as recording items in `namespace` (`/vt` for a
 /// single case): topic from [`topic_for_role`], log time from the message's header stamp,
 /// made strictly increasing (one nanosecond past the previous message where the clock did
@@ -87,9 +100,13 @@ pub fn in_process_messages<'a>(
     for (role, bytes) in log {
         let topic = topic_for_role(role).ok_or_else(|| AuditError::UnknownRole(role.clone()))?;
         let name = topic.name_in(namespace);
-        let message = CaseMsg::decode(&name, topic.type_name, bytes)?
-            .ok_or_else(|| AuditError::Internal(format!("{} is not a case message type", topic.type_name)))?;
-        let stamp = message.header().header.stamp.as_nanos();
+        let stamp = match CaseMsg::decode(&name, topic.type_name, bytes)? {
+            Some(message) => message.header().header.stamp.as_nanos(),
+            None if topic.role == vt_graph::roles::STRAIN_MARKER => {
+                decode_marker(&name, bytes)?.header.stamp.as_nanos()
+            }
+            None => return Err(AuditError::Internal(format!("{} is not a case message type", topic.type_name))),
+        };
         let log_time = if items.is_empty() { stamp } else { stamp.max(last + 1) };
         last = log_time;
         items.push((name, topic.type_name, log_time, bytes.as_slice()));

@@ -30,11 +30,19 @@ pub enum Verdict {
     Missing,
     /// Not re-computed: the run's parameters do not check.
     NotRun,
+    /// An ingest volume left out of a recording made without images (not a failure).
+    NotRecorded,
+    /// Not re-computed: an input is a volume the recording (made without images) left out;
+    /// the bytes, parameters and provenance checks passed (not a failure).
+    InputsNotRecorded,
 }
 
 impl Verdict {
     pub fn is_failure(self) -> bool {
-        !matches!(self, Verdict::Match | Verdict::Input | Verdict::NotRerun)
+        !matches!(
+            self,
+            Verdict::Match | Verdict::Input | Verdict::NotRerun | Verdict::NotRecorded | Verdict::InputsNotRecorded
+        )
     }
 
     pub fn label(self) -> &'static str {
@@ -48,6 +56,8 @@ impl Verdict {
             Verdict::Error => "ERROR",
             Verdict::Missing => "MISSING",
             Verdict::NotRun => "NOT RUN",
+            Verdict::NotRecorded => "not recorded",
+            Verdict::InputsNotRecorded => "inputs not recorded",
         }
     }
 }
@@ -117,6 +127,8 @@ pub struct AuditReport {
     pub problems: Vec<String>,
     /// Topics that are not case messages of the pipeline, with their message counts.
     pub ignored_topics: Vec<(String, u64)>,
+    /// The recording's `images_included` (true when its metadata does not say).
+    pub images_included: bool,
 }
 
 impl AuditReport {
@@ -159,7 +171,23 @@ impl AuditReport {
         for p in &self.problems {
             let _ = writeln!(out, "recording: {p}");
         }
-        let verdict = if self.passed() { "passed: every step re-computes bit for bit" } else { "FAILED" };
+        let mut skipped: Vec<&str> = self
+            .runs
+            .iter()
+            .flat_map(|r| &r.steps)
+            .filter(|s| s.verdict() == Verdict::InputsNotRecorded)
+            .map(|s| s.step.name())
+            .collect();
+        skipped.dedup();
+        let verdict = match (self.passed(), skipped.is_empty()) {
+            (false, _) => "FAILED".to_string(),
+            (true, true) => "passed: every step re-computes bit for bit".to_string(),
+            (true, false) => format!(
+                "passed: every step whose inputs are recorded re-computes bit for bit; not re-computed (recorded \
+                 without images): {}",
+                skipped.join(", ")
+            ),
+        };
         let _ = writeln!(out, "{verdict}");
         out
     }

@@ -6,7 +6,7 @@
 
 use vt_graph::roles;
 use vt_msgs::{CaseInfo, CaseReport, DirectRegistration, FeClosure, MedialModel, RosMessage, StrainResult};
-use vt_msgs::{TrackingResult, TriangleMesh, Volume};
+use vt_msgs::{Marker, TrackingResult, TriangleMesh, Volume};
 use vt_record::{qos_yaml, QosDurability, QosHistory, QosProfile, QosReliability};
 
 /// The namespace of the single-case graph (`launch_configs/single_case.yaml`), and so of an
@@ -98,6 +98,7 @@ pub const RECORDED_TOPICS: &[RecordedTopic] = &[
     entry(roles::FE_CLOSURE, "fe/closure", FeClosure::TYPE_NAME, Delivery::Large, false),
     entry(roles::TRACKING_RESULT, "tracking/result", TrackingResult::TYPE_NAME, Delivery::Large, false),
     entry(roles::STRAIN_RESULT, "strain/result", StrainResult::TYPE_NAME, Delivery::Large, false),
+    entry(roles::STRAIN_MARKER, "strain/marker", Marker::TYPE_NAME, Delivery::CaseData, false),
     entry(roles::CASE_REPORT, "case/report", CaseReport::TYPE_NAME, Delivery::CaseData, false),
 ];
 

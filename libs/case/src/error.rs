@@ -51,6 +51,10 @@ pub enum CaseError {
     #[error("{}: field `{field}`: {}: {source}", manifest.display(), file.display())]
     Volume { manifest: PathBuf, field: String, file: PathBuf, source: VolumeError },
 
+    /// A mesh named by the manifest cannot be read, or its copy cannot be written.
+    #[error("{}: field `{field}`: {}: {source}", manifest.display(), file.display())]
+    Mesh { manifest: PathBuf, field: String, file: PathBuf, source: vt_mesh::MeshError },
+
     /// A file named by the manifest does not exist.
     #[error("{}: field `{field}`: file {} does not exist", manifest.display(), file.display())]
     MissingFile { manifest: PathBuf, field: String, file: PathBuf },

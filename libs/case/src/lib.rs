@@ -4,6 +4,7 @@
 //! `check_case` also opens every file it names and checks grids, frames and labels.
 //! Relative paths in a manifest are relative to the manifest's directory (`Case`).
 
+mod anonymise;
 mod case;
 mod check;
 mod error;
@@ -11,6 +12,7 @@ mod leaflets;
 mod load;
 mod manifest;
 
+pub use anonymise::{anonymise_case, AnonymiseSummary, AnonymisedFile, ANONYMOUS_CASE_ID};
 pub use case::{Case, ImageRef};
 pub use check::{check_case, CaseSummary, FileSummary, GridSummary, LeafletSummary};
 pub use error::{CaseError, GridSide, Warning};

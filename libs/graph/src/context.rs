@@ -6,7 +6,7 @@ use std::collections::BTreeMap;
 use std::path::PathBuf;
 use std::time::{SystemTime, UNIX_EPOCH};
 
-use vt_msgs::{CaseHeader, CaseInfo, CaseMessage, Header, Provenance, StepOutcome, Time};
+use vt_msgs::{CaseHeader, CaseInfo, CaseMessage, ConvergenceSeries, Header, Provenance, StepOutcome, Time};
 use vt_observe::Observer;
 use vt_pipeline::PipelineParams;
 use vt_report::StepError;
@@ -154,11 +154,17 @@ pub fn case_parameters(info: &CaseInfo) -> Result<PipelineParams, GraphError> {
 }
 
 /// The outcome of a step that ran.
-pub fn outcome<T>(step: &str, result: &Result<T, StepError>, duration_s: f64) -> StepOutcome {
-    match result {
-        Ok(_) => StepOutcome { step: step.to_string(), ok: true, error: String::new(), duration_s },
-        Err(e) => StepOutcome { step: e.step.clone(), ok: false, error: e.message.clone(), duration_s },
-    }
+pub fn outcome<T>(
+    step: &str,
+    result: &Result<T, StepError>,
+    duration_s: f64,
+    convergence: Vec<ConvergenceSeries>,
+) -> StepOutcome {
+    let (step, ok, error) = match result {
+        Ok(_) => (step.to_string(), true, String::new()),
+        Err(e) => (e.step.clone(), false, e.message.clone()),
+    };
+    StepOutcome { step, ok, error, duration_s, convergence }
 }
 
 /// The outcome of `step` skipped because an input's step failed (`None` when every input
@@ -170,7 +176,7 @@ pub fn skipped(step: &str, inputs: &[&StepOutcome]) -> Option<StepOutcome> {
     } else {
         format!("{SKIPPED}step `{}` failed", failed.step)
     };
-    Some(StepOutcome { step: step.to_string(), ok: false, error, duration_s: 0.0 })
+    Some(StepOutcome { step: step.to_string(), ok: false, error, ..Default::default() })
 }
 
 /// Whether an outcome is a skip (not an error of its own).

@@ -10,6 +10,7 @@ use vt_observe::Observer;
 use vt_pipeline::PipelineParams;
 
 use crate::context::StepContext;
+use crate::marker::{strain_marker, MarkerStyle};
 use crate::steps::{direct, fe, ingest, medial, strain, tracking, CaseInputMessages};
 use crate::{convert, report, GraphError};
 
@@ -26,6 +27,8 @@ pub mod roles {
     pub const FE_CLOSURE: &str = "fe_closure";
     pub const TRACKING_RESULT: &str = "tracking_result";
     pub const STRAIN_RESULT: &str = "strain_result";
+    /// The strain map as a `visualization_msgs/Marker` (not a case message).
+    pub const STRAIN_MARKER: &str = "strain_marker";
     pub const CASE_REPORT: &str = "case_report";
 }
 
@@ -87,6 +90,9 @@ pub fn run_in_process(
     let tracked = tracking(&ctx(nodes::REGISTER), info, open, closed, seg, &medial, &fe)?;
     let tracking = relay(&mut log, roles::TRACKING_RESULT, &tracked)?;
     let strain = relay(&mut log, roles::STRAIN_RESULT, &strain(&ctx(nodes::STRAIN), info, &medial, &fe, &tracking)?)?;
+    if let Some(marker) = strain_marker(&tracking, &strain, MarkerStyle::default())? {
+        relay(&mut log, roles::STRAIN_MARKER, &marker)?;
+    }
     let made = report(&ctx(nodes::STRAIN), &inputs, &direct, &medial, &fe, &tracking, &strain, out_dir)?;
     let message = relay(&mut log, roles::CASE_REPORT, &made)?;
     Ok((convert::report_from_msg(&message)?, log))

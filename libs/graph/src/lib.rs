@@ -8,19 +8,25 @@
 //! - [`ingest`], [`direct`], [`medial`], [`fe`], [`tracking`], [`strain`], [`report`]: one
 //!   function per node step, messages in → message out, header filled and sealed. A failed
 //!   pipeline step is a message with `outcome.ok = false`, not an error.
+//! - [`strain_marker`]: the tracked closed valve with strain colours as a
+//!   `visualization_msgs/Marker` (Foxglove), a function of the tracking and strain messages.
 //! - [`run_in_process`]: the steps chained, returning the report and the CDR of every
 //!   message in the order made (what a recording holds).
 
 mod context;
+mod convergence;
 pub mod convert;
 mod error;
 mod in_process;
+mod marker;
 mod report;
 mod steps;
 
 pub use context::{case_parameters, is_skipped, CaseMeta, StepContext, FRAME_ID, SKIPPED, VERSION};
+pub use convergence::ConvergenceWatch;
 pub use error::GraphError;
 pub use in_process::{nodes, roles, run_in_process, MessageLog};
+pub use marker::{strain_marker, MarkerMeasure, MarkerStyle};
 pub use report::report;
 pub use steps::{direct, fe, ingest, medial, strain, tracking, CaseInputMessages, DIRECT_STEP};
 

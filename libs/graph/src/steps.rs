@@ -16,6 +16,7 @@ use vt_observe::Silent;
 use vt_pipeline::{PipelineParams, Timings, TrackingInputs};
 
 use crate::context::{outcome, skipped, StepContext};
+use crate::convergence::ConvergenceWatch;
 use crate::convert::*;
 use crate::GraphError;
 
@@ -94,10 +95,11 @@ pub fn direct(
     let (open_image, closed_image) = (gray_from_msg(open)?, gray_from_msg(closed)?);
     let seg = label_from_msg(open_segmentation)?;
     let mut t = Timings::default();
-    let d = vt_pipeline::step_direct(&open_image, &closed_image, &seg, ctx.params, &mut t, ctx.observer)?;
+    let watch = ConvergenceWatch::new(ctx.observer);
+    let d = vt_pipeline::step_direct(&open_image, &closed_image, &seg, ctx.params, &mut t, &watch)?;
     let message = DirectRegistration {
         header: Default::default(),
-        outcome: outcome::<()>(DIRECT_STEP, &Ok(()), total(&t)),
+        outcome: outcome::<()>(DIRECT_STEP, &Ok(()), total(&t), watch.into_series()),
         registration: registration_to_msg(&d.registration, "direct")?,
         segmentation: label_to_msg(&d.segmentation, "direct_segmentation")?,
     };
@@ -139,20 +141,14 @@ pub fn medial(
         _ => None,
     };
     let mut t = Timings::default();
-    let result = vt_pipeline::step_medial(
-        &seg,
-        &meta.labels,
-        meta.thickness_mm,
-        surface.as_deref(),
-        ctx.params,
-        &mut t,
-        ctx.observer,
-    );
+    let watch = ConvergenceWatch::new(ctx.observer);
+    let result =
+        vt_pipeline::step_medial(&seg, &meta.labels, meta.thickness_mm, surface.as_deref(), ctx.params, &mut t, &watch);
     let mut message = match &result {
         Ok(m) => medial_to_msg(m)?,
         Err(_) => MedialModel::default(),
     };
-    message.outcome = outcome("medial", &result, total(&t));
+    message.outcome = outcome("medial", &result, total(&t), watch.into_series());
     let mut inputs = vec![&info.header, &open_segmentation.header];
     inputs.extend(imported.map(|m| &m.header));
     ctx.finish(message, &inputs)
@@ -175,6 +171,7 @@ pub fn fe(
     let registration =
         registration_from_msg(&direct.registration).map_err(|e| e.within::<DirectRegistration>("registration"))?;
     let mut t = Timings::default();
+    let watch = ConvergenceWatch::new(ctx.observer);
     let step = vt_pipeline::step_fe(
         &surface,
         &registration,
@@ -182,7 +179,7 @@ pub fn fe(
         meta.pressure_mmhg,
         ctx.params,
         &mut t,
-        ctx.observer,
+        &watch,
     );
     let mut message = match &step.closure {
         Ok(closure) => fe_to_msg(closure)?,
@@ -192,7 +189,7 @@ pub fn fe(
         message.summary = fe_summary_to_msg(summary)?;
         message.has_summary = true;
     }
-    message.outcome = outcome("fe", &step.closure, total(&t));
+    message.outcome = outcome("fe", &step.closure, total(&t), watch.into_series());
     ctx.finish(message, &inputs)
 }
 
@@ -241,12 +238,13 @@ pub fn tracking(
         thickness_mm: meta.thickness_mm,
     };
     let mut t = Timings::default();
-    let result = vt_pipeline::step_tracking(&tracking_inputs, &closure, &meta.labels, ctx.params, &mut t, ctx.observer);
+    let watch = ConvergenceWatch::new(ctx.observer);
+    let result = vt_pipeline::step_tracking(&tracking_inputs, &closure, &meta.labels, ctx.params, &mut t, &watch);
     let mut message = match &result {
         Ok(tracking) => tracking_to_msg(tracking)?,
         Err(_) => TrackingResult::default(),
     };
-    message.outcome = outcome("tracking", &result, total(&t));
+    message.outcome = outcome("tracking", &result, total(&t), watch.into_series());
     ctx.finish(message, &inputs)
 }
 
@@ -269,11 +267,12 @@ pub fn strain(
     same_topology(&surface.mesh, &closure.frames[0].mesh, "the FE frames")?;
     same_topology(&surface.mesh, &tracked.tracked, "the tracked mesh")?;
     let mut t = Timings::default();
-    let result = vt_pipeline::step_strain(&surface, &closure, &tracked, &meta.labels, &mut t, ctx.observer);
+    let watch = ConvergenceWatch::new(ctx.observer);
+    let result = vt_pipeline::step_strain(&surface, &closure, &tracked, &meta.labels, &mut t, &watch);
     let mut message = match &result {
         Ok(s) => strain_to_msg(s),
         Err(_) => StrainResult::default(),
     };
-    message.outcome = outcome("strain", &result, total(&t));
+    message.outcome = outcome("strain", &result, total(&t), watch.into_series());
     ctx.finish(message, &inputs)
 }

@@ -16,6 +16,7 @@ pub enum NodeKind {
     Strain,
     Coordinator,
     Record,
+    Inspect,
 }
 
 /// A parameter's default, in a form that can live in a `static`.
@@ -87,16 +88,24 @@ static COORDINATOR_PARAMS: &[ParamSpec] = &[
     spec("wait_for_workers_s", DefaultValue::Double(30.0), "time to wait for a first worker before failing (s)"),
     spec("exit_when_done", DefaultValue::Bool(true), "exit once every case has a result"),
     spec("accept_requests", DefaultValue::Bool(true), "accept case requests published by other nodes"),
+    spec("resume", DefaultValue::Bool(false), "take a case whose out dir holds its complete report.json as done"),
 ];
 
 static RECORD_PARAMS: &[ParamSpec] = &[
-    spec("path", DefaultValue::Str(""), "the MCAP file to write"),
+    spec("path", DefaultValue::Str(""), "the recording directory to write (new or empty); empty = relay reports only"),
     spec("topics", DefaultValue::StrList(&[]), "topics to record; empty = every valvetrack topic"),
     spec("no_images", DefaultValue::Bool(false), "leave volume messages out of the recording"),
+    spec("drain_timeout_s", DefaultValue::Double(3.0), "on stop, how long to wait for the report of a run under way"),
+];
+
+static INSPECT_PARAMS: &[ParamSpec] = &[
+    spec("rrd", DefaultValue::Str(""), "the Rerun .rrd file to write; empty = none"),
+    spec("connect", DefaultValue::Str(""), "a Rerun viewer or server to stream to (rerun+http://127.0.0.1:9876/proxy)"),
+    spec("spawn", DefaultValue::Bool(false), "start the Rerun viewer from PATH and stream to it (needs a display)"),
 ];
 
 impl NodeKind {
-    pub const ALL: [NodeKind; 7] = [
+    pub const ALL: [NodeKind; 8] = [
         NodeKind::Ingest,
         NodeKind::Medial,
         NodeKind::Fesim,
@@ -104,6 +113,7 @@ impl NodeKind {
         NodeKind::Strain,
         NodeKind::Coordinator,
         NodeKind::Record,
+        NodeKind::Inspect,
     ];
 
     /// The kind's name in launch files (`node: ingest`).
@@ -116,6 +126,7 @@ impl NodeKind {
             NodeKind::Strain => "strain",
             NodeKind::Coordinator => "coordinator",
             NodeKind::Record => "record",
+            NodeKind::Inspect => "inspect",
         }
     }
 
@@ -129,6 +140,7 @@ impl NodeKind {
             NodeKind::Strain => "vt-strain-node",
             NodeKind::Coordinator => "vt-coordinator",
             NodeKind::Record => "vt-record-node",
+            NodeKind::Inspect => "vt-inspect-node",
         }
     }
 
@@ -147,6 +159,7 @@ impl NodeKind {
             NodeKind::Ingest => INGEST_PARAMS,
             NodeKind::Coordinator => COORDINATOR_PARAMS,
             NodeKind::Record => RECORD_PARAMS,
+            NodeKind::Inspect => INSPECT_PARAMS,
             NodeKind::Medial | NodeKind::Fesim | NodeKind::Register | NodeKind::Strain => &[],
         }
     }

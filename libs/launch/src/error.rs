@@ -43,6 +43,16 @@ pub enum LaunchError {
     #[error("node `{node}`: binary `{binary}` not found (looked in {looked_in}; set VALVETRACK_NODE_DIR to the directory of the node binaries)")]
     MissingBinary { node: String, binary: String, looked_in: PathBuf },
 
+    /// RustDDS 0.15.1 authenticates secured participants but decrypts none of their encrypted
+    /// submessages (measured, issue 9), so a secured graph would exchange nothing; starting it
+    /// would look like a hang. Refused until the DDS library can do it.
+    #[error(
+        "{file}: DDS Security is not available yet: RustDDS 0.15.1 authenticates secured participants but cannot \
+         decrypt their encrypted data, so a secured graph would exchange nothing (keystores made with `valvetrack \
+         keystore` are kept for when it can); run without `security:` / `--secure`"
+    )]
+    SecurityUnavailable { file: String },
+
     #[error("node `{node}`: cannot start {binary}: {source}")]
     Spawn { node: String, binary: PathBuf, source: std::io::Error },
 

@@ -4,7 +4,7 @@
 
 use std::collections::BTreeMap;
 use std::fmt;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Deserializer};
 
@@ -36,6 +36,45 @@ pub enum RestartPolicy {
     OnFailure,
     /// After any exit.
     Always,
+}
+
+/// What a secured node does when its enclave's files are missing (ROS_SECURITY_STRATEGY).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum SecurityStrategy {
+    /// Refuse to start (the default in launch files).
+    #[default]
+    Enforce,
+    /// Start unsecured with a warning.
+    Permissive,
+}
+
+impl SecurityStrategy {
+    /// The ROS_SECURITY_STRATEGY spelling.
+    pub fn as_env(self) -> &'static str {
+        match self {
+            SecurityStrategy::Enforce => "Enforce",
+            SecurityStrategy::Permissive => "Permissive",
+        }
+    }
+}
+
+/// DDS Security for every node of the graph: `security: {keystore: PATH, strategy: enforce}`, or
+/// `valvetrack launch/run --secure KEYSTORE`. Each node's enclave is its fully qualified name.
+#[derive(Clone, Debug, PartialEq, Eq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SecuritySpec {
+    /// The SROS2 keystore directory (relative: to the launcher's working directory).
+    pub keystore: PathBuf,
+    #[serde(default)]
+    pub strategy: SecurityStrategy,
+}
+
+impl SecuritySpec {
+    /// Enforced security from this keystore (`--secure KEYSTORE`).
+    pub fn enforce(keystore: &Path) -> SecuritySpec {
+        SecuritySpec { keystore: keystore.to_path_buf(), strategy: SecurityStrategy::Enforce }
+    }
 }
 
 /// A node's restart rule.
@@ -90,6 +129,8 @@ pub struct LaunchFile {
     pub namespace: String,
     pub stop_timeout_s: f64,
     pub nodes: Vec<LaunchNode>,
+    /// `None`: unsecured (the default).
+    pub security: Option<SecuritySpec>,
 }
 
 #[derive(Deserialize)]
@@ -105,6 +146,8 @@ struct RawFile {
     #[serde(default = "default_stop_timeout_s")]
     stop_timeout_s: f64,
     nodes: Vec<RawNode>,
+    #[serde(default)]
+    security: Option<SecuritySpec>,
 }
 
 #[derive(Deserialize)]
@@ -154,6 +197,9 @@ impl LaunchFile {
         })?;
         check_namespace(origin, &raw.namespace)?;
         check_seconds(origin, "stop_timeout_s", raw.stop_timeout_s)?;
+        if let Some(security) = &raw.security {
+            check_keystore(origin, &security.keystore)?;
+        }
         let mut nodes: Vec<LaunchNode> = Vec::with_capacity(raw.nodes.len());
         for node in raw.nodes {
             let node = node_from_raw(origin, &raw.namespace, node)?;
@@ -170,6 +216,7 @@ impl LaunchFile {
             namespace: raw.namespace,
             stop_timeout_s: raw.stop_timeout_s,
             nodes,
+            security: raw.security,
         })
     }
 
@@ -246,6 +293,17 @@ fn auto_domain_id() -> u32 {
     x = (x ^ (x >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
     x ^= x >> 31;
     100 + (x % 100) as u32
+}
+
+/// A keystore path is not empty (whether it holds valid enclaves is checked when the graph starts).
+fn check_keystore(origin: &str, keystore: &Path) -> Result<(), LaunchError> {
+    if keystore.as_os_str().is_empty() {
+        return Err(LaunchError::BadArgument {
+            origin: origin.to_string(),
+            message: "security.keystore is empty; expected the keystore directory".to_string(),
+        });
+    }
+    Ok(())
 }
 
 fn check_seconds(origin: &str, what: &str, value: f64) -> Result<(), LaunchError> {

@@ -23,7 +23,9 @@ pub mod supervisor;
 pub use builtin::BUILTIN_LAUNCH_FILES;
 pub use catalogue::{DefaultValue, NodeKind, ParamSpec, TRANSPORT_PARAMS};
 pub use error::LaunchError;
-pub use file::{DomainSpec, LaunchFile, LaunchNode, Restart, RestartPolicy, MAX_DOMAIN_ID};
+pub use file::{
+    DomainSpec, LaunchFile, LaunchNode, Restart, RestartPolicy, SecuritySpec, SecurityStrategy, MAX_DOMAIN_ID,
+};
 pub use node_args::NodeArgs;
 pub use output::{CaptureSink, OutputSink, StdioSink, Stream};
 pub use param::{ParamType, ParamValue};

@@ -115,6 +115,9 @@ pub struct Graph {
 impl Graph {
     /// Checks that every binary exists, starts every node, and returns while they run.
     pub fn start(file: &LaunchFile, options: GraphOptions) -> Result<Graph, LaunchError> {
+        if file.security.is_some() {
+            return Err(LaunchError::SecurityUnavailable { file: file.name.clone() });
+        }
         let dir = node_dir(options.node_dir.as_deref())?;
         let mut slots = Vec::with_capacity(file.nodes.len());
         for node in &file.nodes {

@@ -38,7 +38,12 @@ fn the_three_roles_have_the_documented_nodes_and_domains() {
     let single = load("single_case");
     let mut expected = WORKER_KINDS.to_vec();
     expected.push(NodeKind::Coordinator);
-    assert_eq!(kinds(&single), expected);
+    // The single case also records (its record node gates the report: ingest listens to its relay).
+    let mut recorded = WORKER_KINDS.to_vec();
+    recorded.extend([NodeKind::Record, NodeKind::Coordinator]);
+    assert_eq!(kinds(&single), recorded);
+    let ingest = single.node("ingest").unwrap();
+    assert_eq!(ingest.args.remappings(), [("case/report".to_string(), "record/case_report".to_string())]);
     assert_eq!(single.domain_id, DomainSpec::Auto);
     assert!(single.localhost_only);
     let stoppers: Vec<_> = single.nodes.iter().filter(|n| n.stops_graph).map(|n| n.name()).collect();

@@ -13,7 +13,7 @@ mod trimesh;
 
 pub use closest::{barycentric, closest_point_on_triangle, point_triangle_distance};
 pub use geometry::{BoundaryLengths, MeshStats, TriangleQuality};
-pub use io::{read_mesh, write_mesh, write_mesh_auto, MeshFormat};
+pub use io::{read_mesh, read_mesh_bytes, write_mesh, write_mesh_auto, MeshFormat};
 pub use locator::TriangleLocator;
 pub use rasterise::{rasterise_shell, rasterise_shell_labels, ShellFill};
 pub use trimesh::{BoundaryTag, DataArray, TriMesh};

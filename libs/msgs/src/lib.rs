@@ -14,6 +14,7 @@ mod macros;
 pub mod schema;
 mod std_types;
 mod types;
+mod visualization;
 
 use byteorder::LittleEndian;
 use serde::de::DeserializeOwned;
@@ -22,6 +23,7 @@ use sha2::{Digest, Sha256};
 
 pub use std_types::{Header, Point, Time, Vector3};
 pub use types::*;
+pub use visualization::{ColorRGBA, CompressedImage, Duration, Marker, MeshFile, Pose, Quaternion, UVCoordinate};
 
 /// The ROS 2 package of our interfaces.
 pub const PACKAGE: &str = "valvetrack_msgs";

@@ -42,7 +42,8 @@ macro_rules! ros_message {
             const TYPE_NAME: &'static str = concat!($package, "/", $kind, "/", $type);
 
             fn fields() -> Vec<(&'static str, String)> {
-                vec![$((stringify!($field), <$fty as $crate::RosType>::ros_type())),*]
+                // `r#type` is the ROS field `type`.
+                vec![$((stringify!($field).trim_start_matches("r#"), <$fty as $crate::RosType>::ros_type())),*]
             }
 
             fn constants() -> Vec<(&'static str, String, String)> {

@@ -14,6 +14,15 @@ const DEFINITIONS: &[(&str, &str)] = &[
     ("std_msgs/Header", "builtin_interfaces/Time stamp\nstring frame_id\n"),
     ("geometry_msgs/Point", "float64 x\nfloat64 y\nfloat64 z\n"),
     ("geometry_msgs/Vector3", "float64 x\nfloat64 y\nfloat64 z\n"),
+    // What Foxglove's strain map needs (`visualization_msgs/Marker`): files in ros_std/.
+    ("builtin_interfaces/Duration", include_str!("../ros_std/builtin_interfaces/msg/Duration.msg")),
+    ("std_msgs/ColorRGBA", include_str!("../ros_std/std_msgs/msg/ColorRGBA.msg")),
+    ("geometry_msgs/Quaternion", include_str!("../ros_std/geometry_msgs/msg/Quaternion.msg")),
+    ("geometry_msgs/Pose", include_str!("../ros_std/geometry_msgs/msg/Pose.msg")),
+    ("sensor_msgs/CompressedImage", include_str!("../ros_std/sensor_msgs/msg/CompressedImage.msg")),
+    ("visualization_msgs/UVCoordinate", include_str!("../ros_std/visualization_msgs/msg/UVCoordinate.msg")),
+    ("visualization_msgs/MeshFile", include_str!("../ros_std/visualization_msgs/msg/MeshFile.msg")),
+    ("visualization_msgs/Marker", include_str!("../ros_std/visualization_msgs/msg/Marker.msg")),
     ("valvetrack_msgs/AffineTransform", include_str!("../../../msgs/msg/AffineTransform.msg")),
     ("valvetrack_msgs/CaseHeader", include_str!("../../../msgs/msg/CaseHeader.msg")),
     ("valvetrack_msgs/CaseInfo", include_str!("../../../msgs/msg/CaseInfo.msg")),
@@ -21,6 +30,7 @@ const DEFINITIONS: &[(&str, &str)] = &[
     ("valvetrack_msgs/CaseRequest", include_str!("../../../msgs/msg/CaseRequest.msg")),
     ("valvetrack_msgs/Chunk", include_str!("../../../msgs/msg/Chunk.msg")),
     ("valvetrack_msgs/ChunkAck", include_str!("../../../msgs/msg/ChunkAck.msg")),
+    ("valvetrack_msgs/ConvergenceSeries", include_str!("../../../msgs/msg/ConvergenceSeries.msg")),
     ("valvetrack_msgs/DataArray", include_str!("../../../msgs/msg/DataArray.msg")),
     ("valvetrack_msgs/DirectRegistration", include_str!("../../../msgs/msg/DirectRegistration.msg")),
     ("valvetrack_msgs/DisplacementField", include_str!("../../../msgs/msg/DisplacementField.msg")),
@@ -59,6 +69,8 @@ pub struct Definition {
     pub fields: Vec<(String, String)>,
     /// (name, type, value).
     pub constants: Vec<(String, String, String)>,
+    /// (field name, default value as written) of fields with a default (`float64 w 1`).
+    pub defaults: Vec<(String, String)>,
 }
 
 /// The definition text of `package/Name` (or `package/msg/Name`), if we know it.
@@ -86,7 +98,8 @@ pub fn action_parts(text: &str) -> Result<[&str; 3], MsgError> {
     })
 }
 
-/// Parses `.msg` text of a type in `package`: `TYPE name`, `TYPE NAME=value`, `#` comments.
+/// Parses `.msg` text of a type in `package`: `TYPE name`, `TYPE name default`, `TYPE NAME=value`,
+/// `#` comments.
 /// Types without a package that are not primitives are taken to be in `package`.
 pub fn parse(text: &str, package: &str) -> Result<Definition, MsgError> {
     let mut def = Definition::default();
@@ -102,9 +115,16 @@ pub fn parse(text: &str, package: &str) -> Result<Definition, MsgError> {
         let rest = rest.trim();
         match rest.split_once('=') {
             Some((name, value)) => def.constants.push((name.trim().into(), ty, value.trim().into())),
-            None if rest.split_whitespace().count() == 1 => def.fields.push((rest.into(), ty)),
-            // A field with a default value ("float64 x 0.5"): not used by our files.
-            None => return Err(bad("default values are not supported")),
+            None => match rest.split_once(char::is_whitespace) {
+                None => def.fields.push((rest.into(), ty)),
+                // A field with a default value ("float64 w 1", geometry_msgs/Quaternion): only
+                // primitives have defaults.
+                Some((name, value)) if PRIMITIVES.contains(&ty.split('[').next().unwrap_or(&ty)) => {
+                    def.defaults.push((name.into(), value.trim().into()));
+                    def.fields.push((name.into(), ty));
+                }
+                Some(_) => return Err(bad("only primitive fields have default values")),
+            },
         }
     }
     Ok(def)

@@ -35,6 +35,7 @@ fn every_rust_type_agrees_with_its_msg_file_and_every_file_has_a_type() {
         agrees_with_file::<TriangleMesh>(),
         agrees_with_file::<ValveAxis>(),
         agrees_with_file::<StepOutcome>(),
+        agrees_with_file::<ConvergenceSeries>(),
         agrees_with_file::<MedialModel>(),
         agrees_with_file::<AffineTransform>(),
         agrees_with_file::<DisplacementField>(),
@@ -94,7 +95,10 @@ fn parser_qualifies_types_and_reads_constants() {
             ("m".into(), "float64[9]".into())
         ]
     );
-    assert!(parse("float64 x 0.5\n", "p").is_err());
+    let quaternion = parse("float64 x 0\nfloat64 w 1 # c\n", "p").unwrap();
+    assert_eq!(quaternion.fields, vec![("x".into(), "float64".into()), ("w".into(), "float64".into())]);
+    assert_eq!(quaternion.defaults, vec![("x".into(), "0".into()), ("w".into(), "1".into())]);
+    assert!(parse("Foo x 0.5\n", "p").is_err());
     assert!(parse("float64\n", "p").is_err());
 }
 
@@ -185,4 +189,78 @@ fn ros2msg_schema_appends_each_dependency_once_depth_first() {
     );
     assert_eq!(schema.lines().filter(|l| *l == "=".repeat(80)).count(), sections.len());
     assert!(ros2msg_schema("valvetrack_msgs/msg/Nothing").is_err());
+}
+
+#[test]
+fn the_standard_marker_types_agree_with_their_files_and_every_file_has_a_type() {
+    let checked: BTreeSet<String> = [
+        agrees_with_file::<Duration>(),
+        agrees_with_file::<ColorRGBA>(),
+        agrees_with_file::<Quaternion>(),
+        agrees_with_file::<Pose>(),
+        agrees_with_file::<CompressedImage>(),
+        agrees_with_file::<UVCoordinate>(),
+        agrees_with_file::<MeshFile>(),
+        agrees_with_file::<Marker>(),
+    ]
+    .into_iter()
+    .collect();
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("ros_std");
+    let mut files = BTreeSet::new();
+    for package in std::fs::read_dir(&root).unwrap().map(|e| e.unwrap().path()).filter(|p| p.is_dir()) {
+        for file in std::fs::read_dir(package.join("msg")).unwrap().map(|e| e.unwrap().path()) {
+            let name = format!(
+                "{}/{}",
+                package.file_name().unwrap().to_string_lossy(),
+                file.file_stem().unwrap().to_string_lossy()
+            );
+            assert_eq!(definition_text(&name).unwrap(), std::fs::read_to_string(&file).unwrap(), "{name}");
+            files.insert(name);
+        }
+    }
+    assert_eq!(checked, files, "every ros_std file needs a Rust type and the reverse");
+    let quaternion = parse(definition_text("geometry_msgs/Quaternion").unwrap(), "geometry_msgs").unwrap();
+    assert_eq!(quaternion.defaults.last(), Some(&("w".to_string(), "1".to_string())));
+    assert_eq!(Marker::TRIANGLE_LIST, 11);
+    assert_eq!(Marker::fields()[3], ("type", "int32".to_string()));
+}
+
+#[test]
+fn marker_schema_and_cdr_layout() {
+    let schema = ros2msg_schema(Marker::TYPE_NAME).unwrap();
+    let sections: Vec<&str> = schema.lines().filter_map(|l| l.strip_prefix("MSG: ")).collect();
+    assert_eq!(
+        sections,
+        [
+            "std_msgs/Header",
+            "builtin_interfaces/Time",
+            "geometry_msgs/Pose",
+            "geometry_msgs/Point",
+            "geometry_msgs/Quaternion",
+            "geometry_msgs/Vector3",
+            "std_msgs/ColorRGBA",
+            "builtin_interfaces/Duration",
+            "sensor_msgs/CompressedImage",
+            "visualization_msgs/UVCoordinate",
+            "visualization_msgs/MeshFile"
+        ]
+    );
+    // One point and one colour: the sequence lengths and values at their CDR offsets.
+    let marker = Marker {
+        r#type: Marker::TRIANGLE_LIST,
+        points: vec![Point { x: 1.5, y: 0.0, z: 0.0 }],
+        colors: vec![ColorRGBA { r: 0.25, g: 0.5, b: 0.75, a: 1.0 }],
+        ..Default::default()
+    };
+    let bytes = encode(&marker).unwrap();
+    assert_eq!(decode::<Marker>(&bytes).unwrap(), marker);
+    // Body offsets: header sec, nanosec, frame_id "" (length, NUL) to 13, pad → ns at 16 (to 21),
+    // pad → id 24, type 28, action 32; pose (7 f64, 8-aligned) 40; scale 96; colour 120;
+    // lifetime 136; frame_locked 144, pad → points length 148, point 152; colours length 176, r 180.
+    let body = &bytes[4..];
+    assert_eq!(u32::from_le_bytes(body[28..32].try_into().unwrap()), 11);
+    assert_eq!(u32::from_le_bytes(body[148..152].try_into().unwrap()), 1);
+    assert_eq!(f64::from_le_bytes(body[152..160].try_into().unwrap()), 1.5);
+    assert_eq!(u32::from_le_bytes(body[176..180].try_into().unwrap()), 1);
+    assert_eq!(f32::from_le_bytes(body[180..184].try_into().unwrap()), 0.25);
 }

@@ -96,6 +96,20 @@ ros_message! {
         ok: bool,
         error: String,
         duration_s: f64,
+        convergence: Vec<ConvergenceSeries>,
+    }
+}
+
+ros_message! {
+    /// One convergence curve of a step (Convergence data travels in every step message's
+    /// `StepOutcome.convergence`; there is no separate topic): the values a solver reported
+    /// per iteration under (`stage`, `name`), wall-clock values left out, so the curves are
+    /// as deterministic as the step and the audit compares them like any output.
+    ConvergenceSeries = "valvetrack_msgs" / "ConvergenceSeries" {
+        stage: String,
+        name: String,
+        iterations: Vec<u64>,
+        values: Vec<f64>,
     }
 }
 

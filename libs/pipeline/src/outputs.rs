@@ -103,6 +103,10 @@ pub fn write_outputs(outcome: &mut CaseOutcome, dir: &Path) -> Result<Vec<PathBu
     let start = Instant::now();
     for d in [dir.to_path_buf(), dir.join("transforms")] {
         std::fs::create_dir_all(&d).map_err(|source| PipelineError::Io { path: d.clone(), source })?;
+        // A writer killed in this directory before (a worker SIGKILLed while writing this
+        // case, found by the fault-injection tests) left its temporary files; the re-run
+        // removes them so the directory holds exactly what a clean run writes.
+        vt_atomic_file::remove_leftovers(&d).map_err(|source| PipelineError::Io { path: d.clone(), source })?;
     }
     let mut w = Writer { dir: dir.to_path_buf(), written: Vec::new() };
     let params_path = w.path("parameters.json");
@@ -145,10 +149,13 @@ pub fn write_outputs(outcome: &mut CaseOutcome, dir: &Path) -> Result<Vec<PathBu
     if let Some(total) = report.timings_s.get_mut("total") {
         *total += spent;
     }
-    let report_path = w.path("report.json");
-    w.bytes("report.json", &json(report, &report_path)?)?;
     let md = vt_report::case_markdown(report);
     w.bytes("report.md", md.as_bytes())?;
+    // report.json goes last: its presence says every other file of the case is complete (a
+    // restarted coordinator takes such a case as done). It used to precede report.md, so a
+    // writer killed between the two left a "complete" case without its report.md.
+    let report_path = w.path("report.json");
+    w.bytes("report.json", &json(report, &report_path)?)?;
     Ok(w.written)
 }
 

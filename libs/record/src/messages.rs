@@ -75,15 +75,28 @@ impl<'a> Messages<'a> {
         let recording = self.recording;
         let path = &recording.mcap_path;
         let block: Block = recording.blocks[block_index];
-        if self.file.is_none() {
-            self.file = Some(File::open(path).map_err(|e| RecordError::io(path, e))?);
-        }
-        let Some(file) = self.file.as_mut() else { return Ok(()) };
         let corrupt = |detail: String| RecordError::corrupt(path, block.offset, detail);
         // body_len was bounded by the reader's record limit when the file was opened.
-        let mut record = vec![0u8; 9 + block.body_len as usize];
-        file.seek(SeekFrom::Start(block.offset)).map_err(|e| RecordError::io(path, e))?;
-        file.read_exact(&mut record).map_err(|e| RecordError::io(path, e))?;
+        let end = block.offset + 9 + block.body_len;
+        let record: std::borrow::Cow<[u8]> = match &recording.bytes {
+            Some(bytes) => {
+                let range = (usize::try_from(block.offset).ok(), usize::try_from(end).ok());
+                match range {
+                    (Some(start), Some(end)) if end <= bytes.len() => bytes[start..end].into(),
+                    _ => return Err(corrupt("the record lies beyond the end of the bytes".into())),
+                }
+            }
+            None => {
+                if self.file.is_none() {
+                    self.file = Some(File::open(path).map_err(|e| RecordError::io(path, e))?);
+                }
+                let Some(file) = self.file.as_mut() else { return Ok(()) };
+                let mut record = vec![0u8; 9 + block.body_len as usize];
+                file.seek(SeekFrom::Start(block.offset)).map_err(|e| RecordError::io(path, e))?;
+                file.read_exact(&mut record).map_err(|e| RecordError::io(path, e))?;
+                record.into()
+            }
+        };
         if record[0] != block.opcode || record[1..9] != block.body_len.to_le_bytes() {
             return Err(corrupt("the record changed since the recording was opened".into()));
         }

@@ -70,6 +70,8 @@ pub(crate) struct Block {
 #[derive(Debug)]
 pub struct Recording {
     pub(crate) mcap_path: PathBuf,
+    /// The file's bytes when the recording was opened from memory ([`Recording::from_bytes`]).
+    pub(crate) bytes: Option<Arc<[u8]>>,
     dir: Option<PathBuf>,
     profile: String,
     info: Option<RecordingInfo>,
@@ -87,7 +89,17 @@ impl Recording {
     /// an `.mcap` file.
     pub fn open(path: &Path) -> Result<Recording> {
         let (mcap_path, dir) = resolve(path)?;
-        Scan::run(mcap_path, dir)
+        let mut file = File::open(&mcap_path).map_err(|e| RecordError::io(&mcap_path, e))?;
+        let file_bytes = file.metadata().map_err(|e| RecordError::io(&mcap_path, e))?.len();
+        Scan::run(mcap_path, dir, &mut file, file_bytes, None)
+    }
+
+    /// Opens the bytes of an `.mcap` file held in memory (tests, fuzzing); `name` is what
+    /// error messages name. Reading is the same as [`Recording::open`]'s.
+    pub fn from_bytes(bytes: impl Into<Arc<[u8]>>, name: &Path) -> Result<Recording> {
+        let bytes: Arc<[u8]> = bytes.into();
+        let mut reader: &[u8] = &bytes;
+        Scan::run(name.to_owned(), None, &mut reader, bytes.len() as u64, Some(bytes.clone()))
     }
 
     /// The `valvetrack` metadata record, if the file has one.
@@ -215,9 +227,13 @@ struct Scan {
 }
 
 impl Scan {
-    fn run(path: PathBuf, dir: Option<PathBuf>) -> Result<Recording> {
-        let mut file = File::open(&path).map_err(|e| RecordError::io(&path, e))?;
-        let file_bytes = file.metadata().map_err(|e| RecordError::io(&path, e))?.len();
+    fn run(
+        path: PathBuf,
+        dir: Option<PathBuf>,
+        file: &mut dyn Read,
+        file_bytes: u64,
+        bytes: Option<Arc<[u8]>>,
+    ) -> Result<Recording> {
         let mut scan = Scan {
             path: path.clone(),
             schemas: HashMap::new(),
@@ -280,6 +296,7 @@ impl Scan {
         let topic_names = scan.topics.iter().map(|t| Arc::from(t.name.as_str())).collect();
         Ok(Recording {
             mcap_path: path,
+            bytes,
             dir,
             profile: scan.profile.unwrap_or_default(),
             info: scan.info,

@@ -36,4 +36,8 @@ pub enum RosError {
     Encode { topic: String, message: String },
     #[error("cannot install the {signal} handler: {message}")]
     Signal { signal: &'static str, message: String },
+    #[error("node {node}: DDS Security enclave {enclave}: {source}")]
+    Security { node: String, enclave: String, source: vt_keystore::KeystoreError },
+    #[error("{variable} `{value}`: expected {expected}")]
+    SecurityEnv { variable: &'static str, value: String, expected: &'static str },
 }

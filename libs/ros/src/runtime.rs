@@ -13,6 +13,7 @@ use vt_msgs::RosMessage;
 use crate::error::RosError;
 use crate::logging::{Level, Logger};
 use crate::pubsub::{TopicPublisher, TopicSubscription};
+use crate::security::{prepare, Outcome, SecurityOptions};
 use crate::shutdown::Shutdown;
 use crate::topics::{resolve_name, TopicSpec};
 
@@ -32,6 +33,8 @@ pub struct RuntimeOptions {
     pub socket_buffer_bytes: usize,
     /// Install the SIGINT/SIGTERM handlers that set the shutdown signal.
     pub handle_signals: bool,
+    /// DDS Security (`None`: unsecured, the default).
+    pub security: Option<SecurityOptions>,
 }
 
 impl RuntimeOptions {
@@ -41,14 +44,17 @@ impl RuntimeOptions {
             localhost_only: false,
             socket_buffer_bytes: SOCKET_BUFFER_BYTES,
             handle_signals: true,
+            security: None,
         }
     }
 
-    /// ROS_DOMAIN_ID (unset or empty = 0) and ROS_LOCALHOST_ONLY (`1` = loopback only).
+    /// ROS_DOMAIN_ID (unset or empty = 0), ROS_LOCALHOST_ONLY (`1` = loopback only) and the SROS2 variables
+    /// (ROS_SECURITY_ENABLE, _KEYSTORE, _ENCLAVE, _STRATEGY; see [`crate::security`]).
     pub fn from_env() -> Result<RuntimeOptions, RosError> {
         let domain = std::env::var("ROS_DOMAIN_ID").ok();
         let mut options = RuntimeOptions::new(parse_domain_id(domain.as_deref())?);
         options.localhost_only = std::env::var("ROS_LOCALHOST_ONLY").is_ok_and(|v| v.trim() == "1");
+        options.security = SecurityOptions::from_env()?;
         Ok(options)
     }
 }
@@ -112,6 +118,7 @@ pub struct NodeRuntime {
     logger: Logger,
     shutdown: Shutdown,
     transport: TransportParams,
+    enclave: Option<String>,
 }
 
 impl NodeRuntime {
@@ -128,8 +135,8 @@ impl NodeRuntime {
         }
         let transport = TransportParams::from_args(&args)?;
         let min_level = Level::parse(args.get_str("log_level"))?;
-        let context = open_context(&options)?;
         let full_name = args.fully_qualified_name();
+        let (context, security) = open_context(&options, &full_name)?;
         let node_error = |message: String| RosError::Node { node: full_name.clone(), message };
         let node_name = NodeName::new(args.namespace(), args.name()).map_err(|e| node_error(format!("{e:?}")))?;
         let mut node = context.new_node(node_name, node_options(&args)).map_err(|e| node_error(format!("{e:?}")))?;
@@ -140,8 +147,20 @@ impl NodeRuntime {
         if options.handle_signals {
             shutdown.install_signal_handlers()?;
         }
+        let enclave = match security {
+            Some(Outcome::Secured { enclave, valid_until }) => {
+                let until = vt_keystore::time::format_xsd(valid_until);
+                logger.info(&format!("DDS Security on: enclave {enclave}, valid until {until}Z"));
+                Some(enclave)
+            }
+            Some(Outcome::Unsecured { warning }) => {
+                logger.warn(&warning);
+                None
+            }
+            None => None,
+        };
         logger.debug(&format!("{kind} node up on domain {}", options.domain_id));
-        Ok(NodeRuntime { kind: kind.to_string(), args, context, node, logger, shutdown, transport })
+        Ok(NodeRuntime { kind: kind.to_string(), args, context, node, logger, shutdown, transport, enclave })
     }
 
     pub fn kind(&self) -> &str {
@@ -167,6 +186,11 @@ impl NodeRuntime {
 
     pub fn transport(&self) -> TransportParams {
         self.transport
+    }
+
+    /// The DDS Security enclave the participant authenticated with (`None`: unsecured).
+    pub fn enclave(&self) -> Option<&str> {
+        self.enclave.as_deref()
     }
 
     pub fn logger(&self) -> &Logger {
@@ -271,7 +295,9 @@ impl NodeRuntime {
     }
 }
 
-fn open_context(options: &RuntimeOptions) -> Result<Context, RosError> {
+/// The context, and what security made of the participant (`None`: security not asked for). The enclave is
+/// checked (vt-keystore) before RustDDS reads its files.
+fn open_context(options: &RuntimeOptions, node: &str) -> Result<(Context, Option<Outcome>), RosError> {
     let domain_id = options.domain_id;
     let fail = |message: String| RosError::Participant { domain_id, message };
     let mut builder = DomainParticipantBuilder::new(domain_id)
@@ -280,8 +306,19 @@ fn open_context(options: &RuntimeOptions) -> Result<Context, RosError> {
     if options.localhost_only {
         builder = builder.with_only_networks([Ipv4Addr::LOCALHOST]);
     }
+    let prepared = options.security.as_ref().map(|security| prepare(security, node)).transpose()?;
+    let outcome = match prepared {
+        Some(prepared) => {
+            if let Some(files) = prepared.files {
+                builder = builder.builtin_security(files);
+            }
+            Some(prepared.outcome)
+        }
+        None => None,
+    };
     let participant = builder.build().map_err(|e| fail(format!("{e:?}")))?;
-    Context::from_domain_participant(participant).map_err(|e| fail(format!("{e:?}")))
+    let context = Context::from_domain_participant(participant).map_err(|e| fail(format!("{e:?}")))?;
+    Ok((context, outcome))
 }
 
 /// The node's parameters as ROS 2 parameters (so `ros2 param list/get` shows them).

@@ -109,10 +109,10 @@ pub fn resolve_name(namespace: &str, name: &str) -> String {
 }
 
 use vt_msgs::{
-    CaseInfo, CaseReport, CaseRequest, DirectRegistration, FeClosure, FeFrame, MedialModel, Progress, StrainResult,
-    TrackingResult, TriangleMesh, Volume, WorkerStatus,
+    CaseInfo, CaseReport, CaseRequest, DirectRegistration, FeClosure, FeFrame, Marker, MedialModel, Progress,
+    StrainResult, TrackingResult, TriangleMesh, Volume, WorkerStatus,
 };
-use NodeKind::{Coordinator, Fesim, Ingest, Medial, Record, Register, Strain};
+use NodeKind::{Coordinator, Fesim, Ingest, Inspect, Medial, Record, Register, Strain};
 
 const fn topic(
     name: &'static str,
@@ -130,7 +130,7 @@ pub const CASE_INFO: TopicSpec = topic(
     CaseInfo::TYPE_NAME,
     QosClass::CaseData,
     &[Ingest],
-    &[Medial, Fesim, Register, Strain],
+    &[Medial, Fesim, Register, Strain, Inspect],
     "the case's metadata and parameters",
 );
 pub const OPEN_FRAME: TopicSpec = topic(
@@ -138,7 +138,7 @@ pub const OPEN_FRAME: TopicSpec = topic(
     Volume::TYPE_NAME,
     QosClass::Large,
     &[Ingest],
-    &[Register, Strain],
+    &[Register, Strain, Inspect],
     "the open-valve image",
 );
 pub const CLOSED_FRAME: TopicSpec = topic(
@@ -146,7 +146,7 @@ pub const CLOSED_FRAME: TopicSpec = topic(
     Volume::TYPE_NAME,
     QosClass::Large,
     &[Ingest],
-    &[Register, Strain],
+    &[Register, Strain, Inspect],
     "the closed-valve image",
 );
 pub const OPEN_SEGMENTATION: TopicSpec = topic(
@@ -154,7 +154,7 @@ pub const OPEN_SEGMENTATION: TopicSpec = topic(
     Volume::TYPE_NAME,
     QosClass::Large,
     &[Ingest],
-    &[Medial, Register, Strain],
+    &[Medial, Register, Strain, Inspect],
     "the open leaflets' label map",
 );
 pub const CLOSED_SEGMENTATION: TopicSpec = topic(
@@ -162,7 +162,7 @@ pub const CLOSED_SEGMENTATION: TopicSpec = topic(
     Volume::TYPE_NAME,
     QosClass::Large,
     &[Ingest],
-    &[Strain],
+    &[Strain, Inspect],
     "the manual closed segmentation (evaluation only)",
 );
 pub const IMPORTED_SURFACE: TopicSpec = topic(
@@ -170,7 +170,7 @@ pub const IMPORTED_SURFACE: TopicSpec = topic(
     TriangleMesh::TYPE_NAME,
     QosClass::CaseData,
     &[Ingest],
-    &[Medial, Strain],
+    &[Medial, Strain, Inspect],
     "a leaflet surface given with the case instead of the medial one",
 );
 pub const DIRECT_REGISTRATION: TopicSpec = topic(
@@ -178,7 +178,7 @@ pub const DIRECT_REGISTRATION: TopicSpec = topic(
     DirectRegistration::TYPE_NAME,
     QosClass::Large,
     &[Register],
-    &[Fesim, Strain],
+    &[Fesim, Strain, Inspect],
     "step 1: open → closed registration and the direct segmentation",
 );
 pub const MEDIAL_MODEL: TopicSpec = topic(
@@ -186,19 +186,31 @@ pub const MEDIAL_MODEL: TopicSpec = topic(
     MedialModel::TYPE_NAME,
     QosClass::CaseData,
     &[Medial],
-    &[Fesim, Register, Strain],
+    &[Fesim, Register, Strain, Inspect],
     "the FE model",
 );
-pub const FE_FRAMES: TopicSpec =
-    topic("fe/frames", FeFrame::TYPE_NAME, QosClass::CaseData, &[Fesim], &[Record], "each kept FE frame, for watchers");
-pub const FE_CLOSURE: TopicSpec =
-    topic("fe/closure", FeClosure::TYPE_NAME, QosClass::Large, &[Fesim], &[Register, Strain], "the FE closure");
+pub const FE_FRAMES: TopicSpec = topic(
+    "fe/frames",
+    FeFrame::TYPE_NAME,
+    QosClass::CaseData,
+    &[Fesim],
+    &[Record, Inspect],
+    "each kept FE frame, for watchers",
+);
+pub const FE_CLOSURE: TopicSpec = topic(
+    "fe/closure",
+    FeClosure::TYPE_NAME,
+    QosClass::Large,
+    &[Fesim],
+    &[Register, Strain, Inspect],
+    "the FE closure",
+);
 pub const TRACKING_RESULT: TopicSpec = topic(
     "tracking/result",
     TrackingResult::TYPE_NAME,
     QosClass::Large,
     &[Register],
-    &[Strain],
+    &[Strain, Inspect],
     "FE prior, φ3, proposed segmentation, tracked mesh",
 );
 pub const STRAIN_RESULT: TopicSpec = topic(
@@ -206,17 +218,33 @@ pub const STRAIN_RESULT: TopicSpec = topic(
     StrainResult::TYPE_NAME,
     QosClass::Large,
     &[Strain],
-    &[Record],
+    &[Record, Inspect],
     "strain per triangle and leaflet",
 );
+pub const STRAIN_MARKER: TopicSpec = topic(
+    "strain/marker",
+    Marker::TYPE_NAME,
+    QosClass::CaseData,
+    &[Strain],
+    &[Record],
+    "the strain map as a visualization_msgs/Marker (Foxglove)",
+);
 pub const CASE_REPORT: TopicSpec =
-    topic("case/report", CaseReport::TYPE_NAME, QosClass::CaseData, &[Strain], &[Ingest], "the case's report");
+    topic("case/report", CaseReport::TYPE_NAME, QosClass::CaseData, &[Strain], &[Ingest, Inspect], "the case's report");
+pub const RECORDED_REPORT: TopicSpec = topic(
+    "record/case_report",
+    CaseReport::TYPE_NAME,
+    QosClass::CaseData,
+    &[Record],
+    &[Ingest],
+    "case/report once it is in the recording (ingest listens here when a record node is in the graph)",
+);
 pub const PROGRESS: TopicSpec = topic(
     "progress",
     Progress::TYPE_NAME,
     QosClass::Progress,
     &[Ingest, Medial, Fesim, Register, Strain],
-    &[Ingest],
+    &[Ingest, Inspect],
     "step progress",
 );
 pub const WORKERS: TopicSpec = topic(
@@ -258,7 +286,9 @@ pub const ALL_TOPICS: &[TopicSpec] = &[
     FE_CLOSURE,
     TRACKING_RESULT,
     STRAIN_RESULT,
+    STRAIN_MARKER,
     CASE_REPORT,
+    RECORDED_REPORT,
     PROGRESS,
     WORKERS,
     CASE_REQUESTS,
@@ -307,7 +337,7 @@ mod tests {
     #[test]
     fn markdown_lists_every_topic_once_with_its_type() {
         let md = topics_markdown();
-        assert_eq!(ALL_TOPICS.len(), 17);
+        assert_eq!(ALL_TOPICS.len(), 19);
         for t in ALL_TOPICS {
             let shown = if t.name.starts_with('/') { t.name.to_string() } else { format!("<ns>/{}", t.name) };
             let row = format!("| `{shown}` | `{}` |", t.type_name);

@@ -38,11 +38,16 @@ fn read_text(path: &Path) -> Result<String, TransformError> {
 /// first line `#Insight Transform File`.
 pub fn read_affine(path: impl AsRef<Path>) -> Result<Affine, TransformError> {
     let path = path.as_ref();
-    let text = read_text(path)?;
+    parse_affine(&read_text(path)?, path)
+}
+
+/// [`read_affine`] of a file's text held in memory; `name` is only used in messages.
+pub fn parse_affine(text: &str, name: impl AsRef<Path>) -> Result<Affine, TransformError> {
+    let path = name.as_ref();
     if text.trim_start().starts_with(ITK_MAGIC) {
-        parse_itk(path, &text)
+        parse_itk(path, text)
     } else {
-        parse_mat(path, &text)
+        parse_mat(path, text)
     }
 }
 

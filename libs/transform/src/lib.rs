@@ -27,7 +27,7 @@ mod warp_file;
 #[cfg(test)]
 mod tests;
 
-pub use affine_file::{lps_to_ras, read_affine, read_mat, write_itk, write_mat};
+pub use affine_file::{lps_to_ras, parse_affine, read_affine, read_mat, write_itk, write_mat};
 pub use chain::{Chain, Transform};
 pub use field_ops::fold_count;
 pub use inverse::{InverseOptions, InverseReport};

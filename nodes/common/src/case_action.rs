@@ -209,7 +209,7 @@ impl CaseActionClient {
 
     /// Runs `goal` on the worker: sends it, passes feedback to `on_feedback`, returns the
     /// result. Stops early when `lost` resolves (the worker stopped answering) or when a
-    /// timeout passes; then cancels the goal, in case the worker is only slow.
+    /// timeout passes; after a timeout it cancels the goal, in case the worker is only slow.
     pub async fn run(
         &self,
         goal: ProcessCaseGoal,
@@ -248,10 +248,13 @@ impl CaseActionClient {
         let outcome = tokio::select! {
             r = result => r,
             never = feedback => match never {},
-            _ = lost => {
-                self.cancel(goal_id).await;
-                return Err(ActionError::Lost { name: self.name.clone(), case });
-            }
+            // No cancel here (unlike a timeout): a worker given up on is unreachable, and the
+            // cancel, kept by DDS, reached it once its link came back (link-cut fault test). A
+            // cancel frees the worker's ingest but not its nodes, which went on computing the
+            // case, so the coordinator sent it again and the case ran twice at once. Uncancelled,
+            // the worker lists the case as busy; the coordinator waits for it and, resuming,
+            // takes its result from the out dir.
+            _ = lost => return Err(ActionError::Lost { name: self.name.clone(), case }),
         };
         match outcome {
             Err(_) => {

@@ -159,9 +159,9 @@ pub fn progress_sender(publisher: TopicPublisher<Progress>, log: Logger) -> Unbo
 }
 
 /// How many readers a large topic's publisher waits for: its consumers in the worker's
-/// graph (watchers such as the recorder are welcome but not waited for).
+/// graph (watchers such as the recorder and the inspect node are welcome but not waited for).
 pub fn min_readers(spec: &TopicSpec) -> usize {
-    spec.consumers.iter().filter(|k| !matches!(k, NodeKind::Record | NodeKind::Coordinator)).count()
+    spec.consumers.iter().filter(|k| !matches!(k, NodeKind::Record | NodeKind::Inspect | NodeKind::Coordinator)).count()
 }
 
 /// How long a node keeps the inputs of a run that does not complete.

@@ -34,11 +34,19 @@ impl Directory {
         self.workers.values().filter(|(s, seen)| self.is_alive(s, *seen, now)).map(|(s, _)| s).collect()
     }
 
-    /// Capacity of each live worker, for the ledger.
-    pub fn slots(&self, now: Instant) -> Vec<WorkerSlot> {
+    /// Capacity of each live worker for the ledger: its own capacity less the cases it says it
+    /// runs for someone else (`ours(worker, case)` is false: not this coordinator's running
+    /// attempt there). Without that, a coordinator restarted while a worker still ran a goal of
+    /// its predecessor sent it goals it had to refuse, and each refusal used up an attempt: the
+    /// case failed after three refusals in 0.6 s (found by the coordinator-restart fault test).
+    /// A heartbeat that still lists a case of ours that just ended costs one heartbeat period.
+    pub fn slots(&self, now: Instant, ours: impl Fn(&str, &str) -> bool) -> Vec<WorkerSlot> {
         self.alive(now)
             .into_iter()
-            .map(|s| WorkerSlot { name: s.worker.clone(), capacity: s.capacity.max(1) as usize })
+            .map(|s| {
+                let foreign = s.active_cases.iter().filter(|case| !ours(&s.worker, case)).count();
+                WorkerSlot { name: s.worker.clone(), capacity: (s.capacity.max(1) as usize).saturating_sub(foreign) }
+            })
             .collect()
     }
 
@@ -98,7 +106,7 @@ mod tests {
         d.heard(status("a", WorkerStatus::STATE_READY), t0);
         d.heard(status("b", WorkerStatus::STATE_BUSY), t0);
         assert!(d.newly_lost(t0 + s).is_empty());
-        assert_eq!(d.slots(t0 + s).len(), 2);
+        assert_eq!(d.slots(t0 + s, |_, _| true).len(), 2);
         d.heard(status("b", WorkerStatus::STATE_READY), t0 + 4 * s);
         // a was last heard at t0: at t0 + 6 s it is over the 5 s timeout, b is not.
         let lost = d.newly_lost(t0 + 6 * s);
@@ -109,6 +117,20 @@ mod tests {
         d.heard(status("a", WorkerStatus::STATE_READY), t0 + 8 * s);
         assert_eq!(d.alive(t0 + 8 * s).len(), 2);
         assert!(d.newly_lost(t0 + 8 * s).is_empty());
+    }
+
+    #[test]
+    fn cases_a_worker_runs_for_another_coordinator_take_its_room() {
+        let t0 = Instant::now();
+        let mut d = Directory::new(Duration::from_secs(5));
+        let mut busy = status("a", WorkerStatus::STATE_READY);
+        busy.active_cases = vec!["c1".into(), "c2".into()];
+        d.heard(busy, t0);
+        let capacity = |ours: &dyn Fn(&str, &str) -> bool| d.slots(t0, ours)[0].capacity;
+        // Both ours: the ledger counts them itself; one ours: one slot left for others; none: full.
+        assert_eq!(capacity(&|w, _| w == "a"), 2);
+        assert_eq!(capacity(&|_, c| c == "c1"), 1);
+        assert_eq!(capacity(&|_, _| false), 0);
     }
 
     #[test]

@@ -100,14 +100,26 @@ impl Ledger {
     /// the least loaded worker (ties by name, so the choice is reproducible). The case is
     /// marked running.
     pub fn assign(&mut self, workers: &[WorkerSlot], max_per_worker: usize) -> Option<(CaseEntry, String, u32)> {
-        let &index = self.queue.first()?;
+        self.assign_where(workers, max_per_worker, |_| true)
+    }
+
+    /// [`Ledger::assign`] of the first waiting case `allowed` lets go (by case id); the others
+    /// keep their place in the queue.
+    pub fn assign_where(
+        &mut self,
+        workers: &[WorkerSlot],
+        max_per_worker: usize,
+        allowed: impl Fn(&str) -> bool,
+    ) -> Option<(CaseEntry, String, u32)> {
+        let position = self.queue.iter().position(|&i| allowed(&self.cases[i].id))?;
+        let index = self.queue[position];
         let worker = workers
             .iter()
             .map(|w| (self.load(&w.name), w))
             .filter(|(load, w)| *load < w.capacity.min(max_per_worker))
             .min_by(|(a, w1), (b, w2)| a.cmp(b).then_with(|| w1.name.cmp(&w2.name)))
             .map(|(_, w)| w.name.clone())?;
-        self.queue.remove(0);
+        self.queue.remove(position);
         let case = &mut self.cases[index];
         case.attempts += 1;
         case.state = CaseState::Running { worker: worker.clone(), attempt: case.attempts };
@@ -169,6 +181,23 @@ impl Ledger {
             Some(error) => CaseState::Failed { error },
         };
         Verdict::Accepted
+    }
+
+    /// A waiting case is already done without running it (its complete result was found,
+    /// made by `source`). Returns false when the case is not waiting (running cases keep their
+    /// attempt: its result comes through the ledger as usual).
+    pub fn adopt(&mut self, id: &str, source: &str) -> bool {
+        let Some(index) = self.cases.iter().position(|c| c.id == id && c.state == CaseState::Waiting) else {
+            return false;
+        };
+        self.queue.retain(|&i| i != index);
+        self.cases[index].state = CaseState::Done { worker: source.into() };
+        true
+    }
+
+    /// Whether `case` runs on `worker` (an attempt of this ledger).
+    pub fn runs_on(&self, worker: &str, case: &str) -> bool {
+        self.cases.iter().any(|c| c.id == case && matches!(&c.state, CaseState::Running { worker: w, .. } if w == worker))
     }
 
     fn index_of_attempt(&self, id: &str, attempt: u32) -> Option<usize> {
@@ -285,6 +314,33 @@ mod tests {
         assert_eq!(l.finish("c1", 1, "b", Some("bad case".into())), Verdict::Accepted);
         assert_eq!(l.get("c1").unwrap().state, CaseState::Failed { error: "bad case".into() });
         assert!(!l.finished());
+    }
+
+    #[test]
+    fn an_adopted_case_is_done_without_running_and_only_a_waiting_case_is_adopted() {
+        let mut l = cohort(3);
+        let w = slots(&[("a", 1)]);
+        let (c0, _, _) = l.assign(&w, 1).unwrap();
+        assert!(l.runs_on("a", &c0.id) && !l.runs_on("b", &c0.id) && !l.runs_on("a", "c1"));
+        assert!(!l.adopt("c0", "out dir"), "a running case keeps its attempt");
+        assert!(l.adopt("c1", "out dir"));
+        assert!(!l.adopt("c1", "out dir"), "once");
+        assert_eq!(l.get("c1").unwrap().state, CaseState::Done { worker: "out dir".into() });
+        // c1 left the queue: the next case handed out is c2.
+        assert_eq!(l.finish("c0", 1, "a", None), Verdict::Accepted);
+        assert_eq!(l.assign(&w, 1).unwrap().0.id, "c2");
+        assert_eq!(l.counts(), (2, 0, 1, 0));
+    }
+
+    #[test]
+    fn a_held_case_keeps_its_place_while_the_next_one_starts() {
+        let mut l = cohort(3);
+        let w = slots(&[("a", 2)]);
+        assert_eq!(l.assign_where(&w, 2, |id| id != "c0").unwrap().0.id, "c1");
+        assert_eq!(l.assign_where(&w, 2, |id| id != "c0").unwrap().0.id, "c2");
+        // Only the held case waits; once let go it starts where there is room.
+        assert_eq!(l.assign_where(&slots(&[("b", 1)]), 1, |id| id != "c0"), None);
+        assert_eq!(l.assign(&slots(&[("b", 1)]), 1).unwrap().0.id, "c0");
     }
 
     #[test]

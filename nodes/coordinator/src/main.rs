@@ -7,6 +7,7 @@
 
 mod directory;
 mod ledger;
+mod resume;
 
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
@@ -42,6 +43,9 @@ struct Settings {
     out: PathBuf,
     out_per_case: bool,
     parameters_json: String,
+    parameters_hash: String,
+    /// Take a waiting case whose out dir holds its complete result as done ([`resume`]).
+    resume: bool,
     max_per_worker: usize,
     worker_timeout: Duration,
     timeouts: CaseTimeouts,
@@ -64,6 +68,8 @@ impl Settings {
             out: PathBuf::from(args.get_str("out")),
             out_per_case: args.get_bool("out_per_case"),
             parameters_json: params.canonical_json()?,
+            parameters_hash: params.hash()?,
+            resume: args.get_bool("resume"),
             max_per_worker: args.get_int("max_cases_per_worker").max(1) as usize,
             worker_timeout: seconds("worker_timeout_s"),
             timeouts: CaseTimeouts { goal: GOAL_TIMEOUT, result: seconds("case_timeout_s") },
@@ -149,6 +155,9 @@ async fn run(mut rt: NodeRuntime) -> anyhow::Result<()> {
             }
         }
         c.check_workers(&mut rt)?;
+        if c.settings.resume {
+            c.adopt_finished();
+        }
         c.start_cases(&tx);
         let (done, failed, running, waiting) = c.ledger.counts();
         if c.settings.exit_when_done
@@ -283,6 +292,44 @@ impl Coordinator {
         Ok(())
     }
 
+    /// With `resume`: every waiting case whose out dir holds its complete result (made with
+    /// these parameters) is done without running it. Checked on every tick, so it covers the
+    /// cases finished before a restart and also the case a killed coordinator had in flight:
+    /// its worker finishes it (the result goes to the dead coordinator, the files to the out
+    /// dir) while this one waits for the worker ([`Directory::slots`] and [`Self::held`]),
+    /// then it is taken from its files instead of running a second time.
+    fn adopt_finished(&mut self) {
+        let waiting: Vec<(String, String)> = self
+            .ledger
+            .cases()
+            .iter()
+            .filter(|c| c.state == CaseState::Waiting)
+            .map(|c| (c.id.clone(), c.out_dir.clone()))
+            .collect();
+        for (id, out_dir) in waiting {
+            let found = resume::finished_report(
+                Path::new(&out_dir),
+                &id,
+                &self.settings.parameters_hash,
+                env!("CARGO_PKG_VERSION"),
+            );
+            if found.is_ok() && self.ledger.adopt(&id, "its out dir") {
+                self.log.info(&format!("case {id} done: complete in {out_dir} (report.json, same parameters), not run again"));
+            }
+        }
+    }
+
+    /// Cases this coordinator waits with: a live worker runs them, but not for this ledger
+    /// (for a coordinator that was restarted, or an attempt given up on while the worker was
+    /// unreachable). Starting them elsewhere would run them twice at once into one out dir.
+    fn held(&self, now: Instant) -> std::collections::BTreeSet<String> {
+        self.directory
+            .alive(now)
+            .into_iter()
+            .flat_map(|s| s.active_cases.iter().filter(|case| !self.ledger.runs_on(&s.worker, case)).cloned())
+            .collect()
+    }
+
     /// Starts every case that has a worker with room.
     fn start_cases(&mut self, events: &mpsc::UnboundedSender<Event>) {
         let now = Instant::now();
@@ -291,11 +338,14 @@ impl Coordinator {
         };
         let slots: Vec<_> = self
             .directory
-            .slots(now)
+            .slots(now, |worker, case| self.ledger.runs_on(worker, case))
             .into_iter()
             .filter(|slot| self.directory.status(&slot.name).is_some_and(|s| ready(&s.action)))
             .collect();
-        while let Some((case, worker, attempt)) = self.ledger.assign(&slots, self.settings.max_per_worker) {
+        let held = self.held(now);
+        while let Some((case, worker, attempt)) =
+            self.ledger.assign_where(&slots, self.settings.max_per_worker, |id| !held.contains(id))
+        {
             let Some(status) = self.directory.status(&worker) else { break };
             let Some(client) = self.clients.get(&status.action).map(|(c, _)| c.clone()) else { break };
             let mut lost = self.lost.entry(worker.clone()).or_insert_with(|| watch::channel(false).0).subscribe();

@@ -1,13 +1,14 @@
 //! The strain node: strain of the tracked valve, then the evaluation, the truth comparison
 //! (phantoms), the report and every output file of the case. In: every case message.
-//! Out: strain/result, case/report (the run's last message), the files in the case's out_dir.
+//! Out: strain/result, strain/marker (the strain map as a visualization_msgs/Marker), case/report (the
+//! run's last message), the files in the case's out_dir.
 
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::sync::Arc;
 
 use tokio::sync::mpsc::unbounded_channel;
-use vt_graph::CaseInputMessages;
+use vt_graph::{CaseInputMessages, MarkerStyle};
 use vt_launch::NodeKind;
 use vt_msgs::{CaseInfo, DirectRegistration, FeClosure, MedialModel, TrackingResult, TriangleMesh, Volume};
 use vt_nodes::{forward, forward_large, next_input, node_main, shared, Runs, StepRunner, KEEP_RUNS};
@@ -109,6 +110,7 @@ async fn run(mut rt: NodeRuntime) -> anyhow::Result<()> {
     forward_large(rt.large_subscription(&topics::FE_CLOSURE)?, tx.clone(), Input::Closure, stop.clone(), log.clone());
     forward_large(rt.large_subscription(&topics::TRACKING_RESULT)?, tx, Input::Tracking, stop.clone(), log.clone());
     let strains = shared(rt.large_publisher(&topics::STRAIN_RESULT)?);
+    let markers = Arc::new(rt.publisher(&topics::STRAIN_MARKER)?);
     let reports = Arc::new(rt.publisher(&topics::CASE_REPORT)?);
     let steps = StepRunner::new(&mut rt)?;
     let mut runs = Runs::<Inputs>::new(KEEP_RUNS);
@@ -132,7 +134,8 @@ async fn run(mut rt: NodeRuntime) -> anyhow::Result<()> {
         else {
             continue;
         };
-        let (steps, strains, reports) = (steps.clone(), strains.clone(), reports.clone());
+        let (steps, strains, markers, reports) = (steps.clone(), strains.clone(), markers.clone(), reports.clone());
+        let log = log.clone();
         tokio::spawn(async move {
             let info = case.info.clone();
             // Shared by the two steps (the tracking result is tens of MB): no copies.
@@ -144,6 +147,14 @@ async fn run(mut rt: NodeRuntime) -> anyhow::Result<()> {
                 return;
             };
             steps.publish_large(&strains, &topics::STRAIN_RESULT, &info, &strain).await;
+            // The strain map for Foxglove, before the report (the run's last message).
+            match vt_graph::strain_marker(&tracking, &strain, MarkerStyle::default()) {
+                Ok(Some(marker)) => steps.publish(&markers, &info, marker).await,
+                Ok(None) => {}
+                Err(e) => {
+                    log.error(&format!("case {} run {}: strain marker: {e}", info.header.case_id, info.header.run_id))
+                }
+            }
             let out_dir = PathBuf::from(&info.out_dir);
             if let Some(report) = steps
                 .run("report", &info, move |ctx| {

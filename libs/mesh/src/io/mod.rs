@@ -47,6 +47,18 @@ pub enum MeshFormat {
 /// Reads a mesh, choosing the format by extension: .vtk .vtp .ply .stl .obj (any case).
 pub fn read_mesh(path: impl AsRef<Path>) -> Result<TriMesh, MeshError> {
     let path = path.as_ref();
+    if !["vtk", "vtp", "ply", "stl", "obj"].contains(&extension(path).as_str()) {
+        // The unknown-extension error, before touching the file.
+        return read_mesh_bytes(&[], path);
+    }
+    let bytes = std::fs::read(path).map_err(|source| MeshError::Io { path: path.to_path_buf(), source })?;
+    read_mesh_bytes(&bytes, path)
+}
+
+/// [`read_mesh`] of a file held in memory: the format is chosen by the extension of `name`,
+/// which is also what error messages name.
+pub fn read_mesh_bytes(bytes: &[u8], name: impl AsRef<Path>) -> Result<TriMesh, MeshError> {
+    let path = name.as_ref();
     let ext = extension(path);
     let parse: fn(&[u8], &Path) -> Result<TriMesh, MeshError> = match ext.as_str() {
         "vtk" => vtk_read::parse,
@@ -61,8 +73,7 @@ pub fn read_mesh(path: impl AsRef<Path>) -> Result<TriMesh, MeshError> {
             ))
         }
     };
-    let bytes = std::fs::read(path).map_err(|source| MeshError::Io { path: path.to_path_buf(), source })?;
-    parse(&bytes, path)
+    parse(bytes, path)
 }
 
 /// Writes `mesh` in `format` atomically (vt-atomic-file: temporary file, then rename).
@@ -102,6 +113,8 @@ fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), MeshError> {
     vt_atomic_file::write_bytes(path, bytes).map_err(|source| MeshError::Io { path: path.to_path_buf(), source })
 }
 
+#[cfg(test)]
+mod fuzz_regressions;
 #[cfg(test)]
 mod tests;
 #[cfg(test)]

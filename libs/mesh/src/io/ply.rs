@@ -48,6 +48,9 @@ pub(crate) fn parse(bytes: &[u8], path: &Path) -> Result<TriMesh, MeshError> {
                 have_vertices = true;
             }
             "face" => read_faces(&mut c, e, encoding, &mut raw)?,
+            // An element without properties holds no bytes: its count bounds nothing, and
+            // looping over a forged count of 10^13 empty items never ends (found by fuzzing).
+            _ if e.props.is_empty() => {}
             _ => {
                 for _ in 0..e.count {
                     for (name, kind) in &e.props {

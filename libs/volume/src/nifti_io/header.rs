@@ -105,9 +105,11 @@ impl NiftiInfo {
         (self.frame_voxels() * self.datatype.bytes()) as u64
     }
 
-    /// Offset + all frames: how many (decompressed) bytes the file must hold.
+    /// Offset + all frames: how many (decompressed) bytes the file must hold. Saturating: a
+    /// forged `vox_offset` near 2^64 must not wrap around to a small size that passes the
+    /// check against the file length (found by fuzzing).
     pub(crate) fn required_bytes(&self) -> u64 {
-        self.vox_offset + self.frame_bytes() * self.frames as u64
+        self.vox_offset.saturating_add(self.frame_bytes().saturating_mul(self.frames as u64))
     }
 }
 

@@ -5,15 +5,14 @@
 //! against what the file can hold (its length, or for gzip the deflate
 //! maximum ratio), so a lying header cannot make us allocate gigabytes.
 
-use std::fs::File;
-use std::io::{BufRead, BufReader, Read};
+use std::io::Read;
 use std::path::Path;
 
-use flate2::bufread::MultiGzDecoder;
 use nifti::NiftiHeader;
 use rayon::prelude::*;
 
 use super::header::{interpret, NiftiInfo, VoxelType};
+use super::source::Source;
 use crate::{GrayVolume, LabelVolume, Volume, VolumeError};
 
 /// Deflate cannot expand more than ~1032:1; anything claiming more is not in the file.
@@ -25,20 +24,21 @@ fn file_error(path: &Path, message: impl Into<String>) -> VolumeError {
 
 /// Reads and checks the header only.
 pub fn read_header(path: impl AsRef<Path>) -> Result<NiftiInfo, VolumeError> {
-    let path = path.as_ref();
-    let (info, _) = open_checked(path)?;
-    Ok(info)
+    Ok(open_checked(Source::File(path.as_ref()))?.0)
 }
 
-/// Opens a file, parses and checks its header, and leaves the stream positioned
+/// [`read_header`] of a file held in memory (`.nii` or `.nii.gz` bytes); `name` is only
+/// used in messages.
+pub fn read_header_bytes(bytes: &[u8], name: impl AsRef<Path>) -> Result<NiftiInfo, VolumeError> {
+    Ok(open_checked(Source::Bytes { name: name.as_ref(), bytes })?.0)
+}
+
+/// Opens a source, parses and checks its header, and leaves the stream positioned
 /// right after the 348 header bytes.
-fn open_checked(path: &Path) -> Result<(NiftiInfo, Box<dyn Read>), VolumeError> {
-    let file = File::open(path).map_err(|source| VolumeError::Io { path: path.to_path_buf(), source })?;
-    let file_len = file.metadata().map_err(|source| VolumeError::Io { path: path.to_path_buf(), source })?.len();
-    let mut buffered = BufReader::new(file);
-    let head = buffered.fill_buf().map_err(|source| VolumeError::Io { path: path.to_path_buf(), source })?;
-    let gzip = head.starts_with(&[0x1f, 0x8b]);
-    let mut stream: Box<dyn Read> = if gzip { Box::new(MultiGzDecoder::new(buffered)) } else { Box::new(buffered) };
+pub(super) fn open_checked<'a>(source: Source<'a>) -> Result<(NiftiInfo, Box<dyn Read + 'a>), VolumeError> {
+    let path = source.name();
+    let opened = source.open()?;
+    let (file_len, gzip, mut stream) = (opened.stored_len, opened.gzip, opened.stream);
     let header = NiftiHeader::from_reader(&mut stream).map_err(|e| header_error(path, gzip, e))?;
     let info = interpret(path, &header)?;
     let required = info.required_bytes();
@@ -75,8 +75,9 @@ fn header_error(path: &Path, gzip: bool, e: nifti::NiftiError) -> VolumeError {
 
 /// Reads the bytes of one frame and verifies the rest of the file is present
 /// (for gzip this also checks the stream's CRC).
-fn read_frame_bytes(path: &Path, frame: Option<usize>) -> Result<(NiftiInfo, Vec<u8>), VolumeError> {
-    let (info, mut stream) = open_checked(path)?;
+fn read_frame_bytes(source: Source, frame: Option<usize>) -> Result<(NiftiInfo, Vec<u8>), VolumeError> {
+    let path = source.name();
+    let (info, mut stream) = open_checked(source)?;
     let frame = match frame {
         Some(f) if f >= info.frames => {
             return Err(file_error(
@@ -143,8 +144,16 @@ pub(super) fn decode<R: Send>(bytes: &[u8], info: &NiftiInfo, f: impl Fn(f64) ->
 
 /// Reads a grayscale volume (one frame of a 4D file), applying scl_slope/scl_inter.
 pub fn read_gray(path: impl AsRef<Path>, frame: Option<usize>) -> Result<GrayVolume, VolumeError> {
-    let path = path.as_ref();
-    let (info, bytes) = read_frame_bytes(path, frame)?;
+    gray_from(Source::File(path.as_ref()), frame)
+}
+
+/// [`read_gray`] of a file held in memory; `name` is only used in messages.
+pub fn read_gray_bytes(bytes: &[u8], name: impl AsRef<Path>, frame: Option<usize>) -> Result<GrayVolume, VolumeError> {
+    gray_from(Source::Bytes { name: name.as_ref(), bytes }, frame)
+}
+
+fn gray_from(source: Source, frame: Option<usize>) -> Result<GrayVolume, VolumeError> {
+    let (info, bytes) = read_frame_bytes(source, frame)?;
     let (slope, inter) = (info.scl_slope, info.scl_inter);
     let data = decode(&bytes, &info, |v| (slope * v + inter) as f32);
     Volume::from_vec(info.geometry, data)
@@ -153,8 +162,7 @@ pub fn read_gray(path: impl AsRef<Path>, frame: Option<usize>) -> Result<GrayVol
 /// [`read_gray`] in double precision: exact for every stored type, float64 included
 /// (`read_gray` rounds float64 and large int32 values to f32).
 pub fn read_gray_f64(path: impl AsRef<Path>, frame: Option<usize>) -> Result<Volume<f64>, VolumeError> {
-    let path = path.as_ref();
-    let (info, bytes) = read_frame_bytes(path, frame)?;
+    let (info, bytes) = read_frame_bytes(Source::File(path.as_ref()), frame)?;
     let (slope, inter) = (info.scl_slope, info.scl_inter);
     let data = decode(&bytes, &info, |v| slope * v + inter);
     Volume::from_vec(info.geometry, data)
@@ -179,8 +187,21 @@ enum BadLabel {
 /// labels are stored values. Integer types must hold values in 0..=65535; float
 /// types must hold integers (within 1e-3, then rounded) in that range.
 pub fn read_labels(path: impl AsRef<Path>, frame: Option<usize>) -> Result<LabelVolume, VolumeError> {
-    let path = path.as_ref();
-    let (info, bytes) = read_frame_bytes(path, frame)?;
+    labels_from(Source::File(path.as_ref()), frame)
+}
+
+/// [`read_labels`] of a file held in memory; `name` is only used in messages.
+pub fn read_labels_bytes(
+    bytes: &[u8],
+    name: impl AsRef<Path>,
+    frame: Option<usize>,
+) -> Result<LabelVolume, VolumeError> {
+    labels_from(Source::Bytes { name: name.as_ref(), bytes }, frame)
+}
+
+fn labels_from(source: Source, frame: Option<usize>) -> Result<LabelVolume, VolumeError> {
+    let path = source.name();
+    let (info, bytes) = read_frame_bytes(source, frame)?;
     let values = decode(&bytes, &info, |v| {
         let r = v.round();
         if !v.is_finite() || (v - r).abs() > 1e-3 {

@@ -7,17 +7,16 @@
 //! components mean (e.g. LPS displacements in mm) is the caller's business.
 //! The header checks and size limits are those of the scalar reader.
 
-use std::fs::File;
-use std::io::{BufRead, BufReader, Read, Write};
+use std::io::{Read, Write};
 use std::path::Path;
 
-use flate2::bufread::MultiGzDecoder;
 use flate2::write::GzEncoder;
 use flate2::Compression;
 use nifti::NiftiHeader;
 use rayon::prelude::*;
 
 use super::header::{interpret, NiftiInfo, VoxelType, MAX_VOXELS};
+use super::source::Source;
 use super::write::{build_header, header_bytes, Frames};
 use crate::{Volume, VolumeError};
 
@@ -72,13 +71,18 @@ fn interpret_vector(path: &Path, h: &NiftiHeader) -> Result<NiftiInfo, VolumeErr
 
 /// Reads a 3-component vector image: one `[c0, c1, c2]` per voxel, as stored.
 pub fn read_vector3(path: impl AsRef<Path>) -> Result<Volume<[f64; 3]>, VolumeError> {
-    let path = path.as_ref();
-    let io = |source: std::io::Error| VolumeError::Io { path: path.to_path_buf(), source };
-    let file = File::open(path).map_err(io)?;
-    let file_len = file.metadata().map_err(io)?.len();
-    let mut buffered = BufReader::new(file);
-    let gzip = buffered.fill_buf().map_err(io)?.starts_with(&[0x1f, 0x8b]);
-    let mut stream: Box<dyn Read> = if gzip { Box::new(MultiGzDecoder::new(buffered)) } else { Box::new(buffered) };
+    vector3_from(Source::File(path.as_ref()))
+}
+
+/// [`read_vector3`] of a file held in memory; `name` is only used in messages.
+pub fn read_vector3_bytes(bytes: &[u8], name: impl AsRef<Path>) -> Result<Volume<[f64; 3]>, VolumeError> {
+    vector3_from(Source::Bytes { name: name.as_ref(), bytes })
+}
+
+fn vector3_from(source: Source) -> Result<Volume<[f64; 3]>, VolumeError> {
+    let path = source.name();
+    let opened = source.open()?;
+    let (file_len, gzip, mut stream) = (opened.stored_len, opened.gzip, opened.stream);
     let header = NiftiHeader::from_reader(&mut stream)
         .map_err(|e| file_error(path, format!("cannot read the NIfTI-1 header: {e}")))?;
     let info = interpret_vector(path, &header)?;

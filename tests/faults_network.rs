@@ -1,0 +1,81 @@
+//! Fault injection: a worker host's link cut (at the switch) while it processes a case, and
+//! restored once the coordinator has given the worker up. The worker's own nodes keep talking
+//! (they share the host) and finish the case into the out dir; the coordinator, which requeued
+//! the case, hears the worker again, sees it still runs the case (its heartbeat lists it), waits
+//! instead of sending the case a second time, and with `resume:=true` takes it from its out dir
+//! once complete. The case ends with exactly one result, the files of a clean run.
+
+use std::process::Stdio;
+use std::time::{Duration, Instant};
+
+mod common;
+#[path = "common/faults.rs"]
+mod faults;
+#[path = "common/hosts.rs"]
+mod hosts;
+use faults::{assert_same_outputs, bin_dir, case_id, clean_run, quick_params, small_case, wait_exit, Lines};
+use hosts::Hosts;
+
+#[test]
+fn a_case_survives_its_worker_s_link_cut_and_restored_with_one_result() {
+    let started = Instant::now();
+    let tmp = tempfile::tempdir().unwrap();
+    let manifest = small_case(&tmp.path().join("case"), 51);
+    let id = case_id(&manifest);
+    let params = quick_params(tmp.path());
+    let clean = tmp.path().join("clean");
+    clean_run(&manifest, &params, &clean);
+    let out = tmp.path().join("out");
+    let hosts = Hosts::new(&["coord", "w1"]);
+    let domain = (170 + std::process::id() % 50).to_string();
+
+    let mut cmd = hosts.command("w1", env!("CARGO_BIN_EXE_valvetrack"));
+    cmd.args(["launch", "launch_configs/worker.yaml", "--namespace", "/vt/w1"])
+        .args(["--set", "ingest.worker_name=w1", "--set", "ingest.heartbeat_period_s=0.3"])
+        .env("ROS_DOMAIN_ID", &domain)
+        .env("VALVETRACK_NODE_DIR", bin_dir())
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped());
+    let mut worker = Hosts::spawn(&mut cmd);
+    let worker_log = Lines::of(&mut worker, "w1");
+
+    let mut cmd = hosts.command("coord", bin_dir().join("vt-coordinator").to_str().unwrap());
+    cmd.args(["--ros-args", "-r", "__ns:=/vt", "-p", &format!("cases:=[{:?}]", manifest.display().to_string())])
+        .args(["-p", &format!("out:={}", out.display()), "-p", &format!("params:={}", params.display())])
+        .args(["-p", "out_per_case:=false", "-p", "resume:=true", "-p", "worker_timeout_s:=2.0"])
+        .args(["-p", "wait_for_workers_s:=60.0"])
+        .env("ROS_DOMAIN_ID", &domain)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped());
+    let mut coord = Hosts::spawn(&mut cmd);
+    let coord_log = Lines::of(&mut coord, "coordinator");
+
+    let long = Duration::from_secs(180);
+    worker_log.wait_for("of the medial step", long, |l| l.contains(&format!("case {id} run ")) && l.ends_with(": medial"));
+    hosts.cut("w1");
+    let cut_at = Instant::now();
+    coord_log.wait_for("saying the worker is lost", Duration::from_secs(30), |l| l.contains("worker w1 lost"));
+    hosts.restore("w1");
+    let cut_for = cut_at.elapsed();
+
+    let status = wait_exit(&mut coord, Duration::from_secs(240), &coord_log);
+    let log = coord_log.all().join("\n");
+    assert!(status.success(), "coordinator failed:\n{log}");
+    // One result: the first attempt's, taken from the out dir; no second attempt was sent.
+    let done = coord_log.matching(|l| l.contains(&format!("case {id} done")));
+    assert_eq!(done.len(), 1, "{log}");
+    assert!(done[0].contains("complete in"), "{}", done[0]);
+    assert!(!log.contains("(attempt 2)"), "the case was sent again:\n{log}");
+    let reports = worker_log.matching(|l| l.contains(&format!("case {id} run ")) && l.ends_with(": report"));
+    assert_eq!(reports.len(), 1, "the worker made the report once");
+    assert_same_outputs(&out, &clean);
+    let _ = worker.kill();
+    let _ = worker.wait();
+    eprintln!(
+        "link test: {:.1} s; link down {:.1} s; done {:.1} s after the cut",
+        started.elapsed().as_secs_f64(),
+        cut_for.as_secs_f64(),
+        cut_at.elapsed().as_secs_f64()
+    );
+}

@@ -1,0 +1,115 @@
+//! Fault injection: a worker killed at each pipeline step. For each step a coordinator host
+//! hands one small case to a victim worker host; when the victim's node logs that it began the
+//! step (for the report step: when the first output file appears, so the kill lands while the
+//! outputs are being written), every process on the victim host gets SIGKILL. The case must
+//! then finish exactly once on a survivor worker host, with the report and every output file
+//! of a clean run (no temporary file left, none missing, the same bytes).
+
+use std::path::Path;
+use std::process::{Child, Stdio};
+use std::time::{Duration, Instant};
+
+mod common;
+#[path = "common/faults.rs"]
+mod faults;
+#[path = "common/hosts.rs"]
+mod hosts;
+use faults::{assert_same_outputs, bin_dir, case_id, clean_run, quick_params, small_case, wait_exit, Lines};
+use hosts::Hosts;
+
+/// (step as the nodes log it, the node that runs it), in pipeline order.
+const STEPS: [(&str, &str); 5] = [
+    ("direct_registration", "register"),
+    ("medial", "medial"),
+    ("fe", "fesim"),
+    ("tracking", "register"),
+    ("report", "strain"),
+];
+
+/// A worker graph (launch_configs/worker.yaml) on `host` under `name`.
+fn worker(hosts: &Hosts, host: &str, name: &str, domain: &str) -> (Child, Lines) {
+    let mut cmd = hosts.command(host, env!("CARGO_BIN_EXE_valvetrack"));
+    cmd.args(["launch", "launch_configs/worker.yaml", "--namespace", &format!("/vt/{name}")])
+        .args(["--set", &format!("ingest.worker_name={name}"), "--set", "ingest.heartbeat_period_s=0.3"])
+        .env("ROS_DOMAIN_ID", domain)
+        .env("VALVETRACK_NODE_DIR", bin_dir())
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped());
+    let mut child = Hosts::spawn(&mut cmd);
+    let lines = Lines::of(&mut child, name);
+    (child, lines)
+}
+
+/// A coordinator on host "coord" for the one case `manifest`, its files straight into `out`.
+fn coordinator(hosts: &Hosts, manifest: &Path, out: &Path, params: &Path, domain: &str) -> (Child, Lines) {
+    let mut cmd = hosts.command("coord", bin_dir().join("vt-coordinator").to_str().unwrap());
+    cmd.args(["--ros-args", "-r", "__ns:=/vt", "-p", &format!("cases:=[{:?}]", manifest.display().to_string())])
+        .args(["-p", &format!("out:={}", out.display()), "-p", &format!("params:={}", params.display())])
+        .args(["-p", "out_per_case:=false", "-p", "worker_timeout_s:=2.0", "-p", "wait_for_workers_s:=60.0"])
+        .env("ROS_DOMAIN_ID", domain)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped());
+    let mut child = Hosts::spawn(&mut cmd);
+    let lines = Lines::of(&mut child, "coordinator");
+    (child, lines)
+}
+
+#[test]
+fn a_worker_killed_at_each_step_leaves_the_case_to_another_which_finishes_it_once_as_a_clean_run() {
+    let tmp = tempfile::tempdir().unwrap();
+    let manifest = small_case(&tmp.path().join("case"), 31);
+    let id = case_id(&manifest);
+    let params = quick_params(tmp.path());
+    let clean = tmp.path().join("clean");
+    let started = Instant::now();
+    clean_run(&manifest, &params, &clean);
+    eprintln!("clean run: {:.1} s", started.elapsed().as_secs_f64());
+    let hosts = Hosts::new(&["coord", "victim", "survivor"]);
+
+    for (k, (step, node)) in STEPS.iter().enumerate() {
+        let round = Instant::now();
+        // A domain of its own per round: nothing of an earlier round is heard.
+        let domain = (20 + 5 * (std::process::id() % 20) + k as u32).to_string();
+        let out = tmp.path().join(format!("out_{step}"));
+        let (victim_name, survivor_name) = (format!("victim{k}"), format!("survivor{k}"));
+        let (mut coord, coord_log) = coordinator(&hosts, &manifest, &out, &params, &domain);
+        let (mut victim, victim_log) = worker(&hosts, "victim", &victim_name, &domain);
+        let long = Duration::from_secs(120);
+        coord_log.wait_for("handing the case to the victim", long, |l| l.contains(&format!("case {id} → {victim_name} ")));
+        // The survivor joins now, so it is discovered while the victim works.
+        let (mut survivor, survivor_log) = worker(&hosts, "survivor", &survivor_name, &domain);
+        let began = format!("[{node}] ");
+        victim_log.wait_for(&format!("of the victim beginning {step}"), long, |l| {
+            l.starts_with(&began) && l.contains(&format!("case {id} run ")) && l.ends_with(&format!(": {step}"))
+        });
+        if *step == "report" {
+            faults::wait_for_a_file(&out, long);
+        }
+        hosts.kill_all("victim");
+        let killed_at = Instant::now();
+        let _ = victim.wait();
+
+        let status = wait_exit(&mut coord, Duration::from_secs(240), &coord_log);
+        let log = coord_log.all().join("\n");
+        assert!(status.success(), "round {step}: coordinator failed:\n{log}");
+        assert!(log.contains(&format!("worker {victim_name} lost")), "{log}");
+        let done = coord_log.matching(|l| l.contains(&format!("case {id} done on")));
+        assert_eq!(done.len(), 1, "round {step}: one result:\n{log}");
+        assert!(done[0].contains(&format!("done on {survivor_name}")), "{}", done[0]);
+        // The survivor ran the case once, from its first step to its report.
+        for (s, n) in STEPS {
+            let ran = survivor_log.matching(|l| l.starts_with(&format!("[{n}] ")) && l.ends_with(&format!(": {s}")));
+            assert_eq!(ran.len(), 1, "round {step}: the survivor ran {s} {} times", ran.len());
+        }
+        assert_same_outputs(&out, &clean);
+        hosts.kill_all("survivor");
+        let _ = survivor.wait();
+        eprintln!(
+            "round {step}: killed {:.1} s into the round, case done {:.1} s after the kill",
+            (killed_at - round).as_secs_f64(),
+            killed_at.elapsed().as_secs_f64()
+        );
+    }
+    eprintln!("total: {:.1} s", started.elapsed().as_secs_f64());
+}
