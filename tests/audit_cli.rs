@@ -166,7 +166,8 @@ fn a_recorded_run_audits_bit_exact_and_damage_names_its_step() {
     assert!(table.contains(&expected), "{expected}\n{table}");
     assert!(stderr.contains("step strain (") && stderr.contains("CORRUPT"), "{stderr}");
     // Only the strain step's rows (the strain result, and the marker made from it) are not ok.
-    let not_ok: Vec<_> = rows(&table).into_iter().filter(|r| r.verdict != "input ok" && r.verdict != "not re-run").collect();
+    let not_ok: Vec<_> =
+        rows(&table).into_iter().filter(|r| r.verdict != "input ok" && r.verdict != "not re-run").collect();
     assert!(!not_ok.is_empty() && not_ok.iter().all(|r| r.step == "strain"), "{table}");
 
     // The same flip, re-sealed so the message hashes to itself: re-computation catches it,

@@ -75,7 +75,11 @@ fn a_full_disk_stops_the_in_process_run_with_the_file_named_and_only_complete_fi
     let named = stderr.lines().any(|l| l.contains("/tiny/out/") && l.contains("No space left on device"));
     assert!(named, "the error names the file: {stderr}");
     let n = assert_only_complete_files(&kept, &clean);
-    eprintln!("in-process full disk: {n} complete files of {}, {:.1} s", files(&clean).len(), started.elapsed().as_secs_f64());
+    eprintln!(
+        "in-process full disk: {n} complete files of {}, {:.1} s",
+        files(&clean).len(),
+        started.elapsed().as_secs_f64()
+    );
 }
 
 #[test]

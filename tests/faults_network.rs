@@ -52,7 +52,8 @@ fn a_case_survives_its_worker_s_link_cut_and_restored_with_one_result() {
     let coord_log = Lines::of(&mut coord, "coordinator");
 
     let long = Duration::from_secs(180);
-    worker_log.wait_for("of the medial step", long, |l| l.contains(&format!("case {id} run ")) && l.ends_with(": medial"));
+    worker_log
+        .wait_for("of the medial step", long, |l| l.contains(&format!("case {id} run ")) && l.ends_with(": medial"));
     hosts.cut("w1");
     let cut_at = Instant::now();
     coord_log.wait_for("saying the worker is lost", Duration::from_secs(30), |l| l.contains("worker w1 lost"));

@@ -76,7 +76,8 @@ fn a_worker_killed_at_each_step_leaves_the_case_to_another_which_finishes_it_onc
         let (mut coord, coord_log) = coordinator(&hosts, &manifest, &out, &params, &domain);
         let (mut victim, victim_log) = worker(&hosts, "victim", &victim_name, &domain);
         let long = Duration::from_secs(120);
-        coord_log.wait_for("handing the case to the victim", long, |l| l.contains(&format!("case {id} → {victim_name} ")));
+        coord_log
+            .wait_for("handing the case to the victim", long, |l| l.contains(&format!("case {id} → {victim_name} ")));
         // The survivor joins now, so it is discovered while the victim works.
         let (mut survivor, survivor_log) = worker(&hosts, "survivor", &survivor_name, &domain);
         let began = format!("[{node}] ");

@@ -73,7 +73,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         KeystoreCommand::Check { dir, enclaves } => {
             for enclave in &enclaves {
                 let status = check_enclave(&dir, enclave, time::now_unix())?;
-                println!("enclave {enclave}: ok, {} valid until {}Z", status.subject, time::format_xsd(status.valid_until));
+                println!(
+                    "enclave {enclave}: ok, {} valid until {}Z",
+                    status.subject,
+                    time::format_xsd(status.valid_until)
+                );
             }
         }
     }

@@ -107,7 +107,8 @@ pub fn run(args: Args, observer: &dyn Observer) -> Result<()> {
     let rerun = super::view::rerun_sink(args.rerun.as_deref(), args.rerun_connect.as_deref(), args.rerun_spawn);
     let report = if args.in_process {
         let record = (!args.no_record).then(|| args.record.clone().unwrap_or_else(|| args.out.join("recording")));
-        let report = super::audit::run_in_process(&case, &params, &args.out, record.as_deref(), !args.no_images, observer)?;
+        let report =
+            super::audit::run_in_process(&case, &params, &args.out, record.as_deref(), !args.no_images, observer)?;
         #[cfg(feature = "rerun")]
         if let (Some(sink), Some(record)) = (&rerun, &record) {
             super::view::view(record, sink)?;

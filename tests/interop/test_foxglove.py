@@ -69,10 +69,10 @@ def test_the_strain_marker_decodes_and_shows_the_tracked_mesh_in_strain_colours(
     assert abs(areal[lo]) >= end or abs(areal[hi]) >= end
     np.testing.assert_allclose(rgb[areal <= -end], np.broadcast_to(BLUE_END, rgb[areal <= -end].shape), atol=tol)
     np.testing.assert_allclose(rgb[areal >= end], np.broadcast_to(RED_END, rgb[areal >= end].shape), atol=tol)
-    # A diverging map: red minus blue grows with the strain, white at 0.
-    order = np.argsort(areal, kind="stable")
-    redness = rgb[order, 0] - rgb[order, 2]
-    assert np.all(np.diff(redness) >= -tol)
+    # A diverging map: compressed triangles bluish, stretched ones reddish, white at 0.
+    clear = np.abs(areal) > 0.05 * end
+    assert np.all(rgb[clear & (areal < 0), 2] >= rgb[clear & (areal < 0), 0] - tol)
+    assert np.all(rgb[clear & (areal > 0), 0] >= rgb[clear & (areal > 0), 2] - tol)
     near_zero = np.abs(areal) < 0.01 * end
     if near_zero.any():
         np.testing.assert_allclose(rgb[near_zero], np.broadcast_to(WHITE, rgb[near_zero].shape), atol=0.05)

@@ -96,7 +96,7 @@ fn volumes_left_out_are_not_recorded_and_their_steps_are_not_recomputed_without_
     assert!(direct.chain_ok && direct.recomputed_hash.is_none());
     assert_eq!(
         direct.problems,
-        ["not re-computed: its inputs open_frame, closed_frame, open_segmentation are not in the recording \
+        ["not re-computed: its inputs case/open_frame, case/closed_frame, case/open_segmentation are not in the recording \
           (recorded without images)"]
     );
     assert_eq!(failing.len(), 5, "only the five missing later steps fail: {failing:?}");

@@ -129,6 +129,8 @@ fn report_seen(role: &str, bytes: &[u8]) -> Seen {
 fn read_log(log: &vt_graph::MessageLog) -> Vec<Seen> {
     use vt_graph::roles::*;
     log.iter()
+        // The Foxglove marker has a std_msgs header, no case header (the audit checks it).
+        .filter(|(role, _)| role != STRAIN_MARKER)
         .map(|(role, bytes)| match role.as_str() {
             INFO => seen::<vt_msgs::CaseInfo>(role, bytes, |_| None),
             OPEN_FRAME | CLOSED_FRAME | OPEN_SEGMENTATION | CLOSED_SEGMENTATION => {

@@ -60,8 +60,8 @@ fn no_arguments_gives_the_kind_name_the_root_namespace_and_every_default() {
     // 4 transport + 3 ingest parameters.
     assert_eq!(parsed.params().count(), 7);
     assert_eq!(NodeArgs::parse(NodeKind::Medial, Vec::new()).unwrap().params().count(), 4);
-    assert_eq!(NodeArgs::parse(NodeKind::Coordinator, Vec::new()).unwrap().params().count(), 14);
-    assert_eq!(NodeArgs::parse(NodeKind::Record, Vec::new()).unwrap().params().count(), 7);
+    assert_eq!(NodeArgs::parse(NodeKind::Coordinator, Vec::new()).unwrap().params().count(), 15);
+    assert_eq!(NodeArgs::parse(NodeKind::Record, Vec::new()).unwrap().params().count(), 8);
 }
 
 #[test]

@@ -29,7 +29,6 @@ fn start(file: &LaunchFile, nodes: &Path, sink: &Arc<CaptureSink>) -> Result<Gra
     Graph::start(file, GraphOptions { sink: sink.clone(), node_dir: Some(nodes.to_path_buf()), ..Default::default() })
 }
 
-
 #[test]
 fn the_security_key_is_read_and_checked() {
     let file = LaunchFile::from_str(&graph_text("security: {keystore: /labkeys}\n"), "t.yaml").unwrap();

@@ -197,7 +197,9 @@ impl Ledger {
 
     /// Whether `case` runs on `worker` (an attempt of this ledger).
     pub fn runs_on(&self, worker: &str, case: &str) -> bool {
-        self.cases.iter().any(|c| c.id == case && matches!(&c.state, CaseState::Running { worker: w, .. } if w == worker))
+        self.cases
+            .iter()
+            .any(|c| c.id == case && matches!(&c.state, CaseState::Running { worker: w, .. } if w == worker))
     }
 
     fn index_of_attempt(&self, id: &str, attempt: u32) -> Option<usize> {

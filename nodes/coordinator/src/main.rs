@@ -314,7 +314,9 @@ impl Coordinator {
                 env!("CARGO_PKG_VERSION"),
             );
             if found.is_ok() && self.ledger.adopt(&id, "its out dir") {
-                self.log.info(&format!("case {id} done: complete in {out_dir} (report.json, same parameters), not run again"));
+                self.log.info(&format!(
+                    "case {id} done: complete in {out_dir} (report.json, same parameters), not run again"
+                ));
             }
         }
     }
