@@ -70,8 +70,18 @@ fn a_recorder_killed_mid_recording_leaves_a_readable_recording_and_complete_outp
         assert!(Instant::now() < deadline, "no chunk recorded within 5 min");
         std::thread::sleep(Duration::from_millis(1));
     }
+    // Freeze it, and kill it once the frozen file holds a completed chunk (a large chunk may
+    // take several write calls: until the last one the file ends in a torn record).
     let pid = child.id().to_string();
-    assert!(Command::new("kill").args(["-STOP", &pid]).status().unwrap().success());
+    loop {
+        assert!(Command::new("kill").args(["-STOP", &pid]).status().unwrap().success());
+        if Recording::open(&out.join("recording")).is_ok_and(|r| r.message_count() > 0) {
+            break;
+        }
+        assert!(Command::new("kill").args(["-CONT", &pid]).status().unwrap().success());
+        assert!(Instant::now() < deadline, "no chunk completed within 5 min");
+        std::thread::sleep(Duration::from_millis(5));
+    }
     child.kill().unwrap();
     let status = child.wait().unwrap();
     use std::os::unix::process::ExitStatusExt;
@@ -84,7 +94,9 @@ fn a_recorder_killed_mid_recording_leaves_a_readable_recording_and_complete_outp
 
     let killed = Recording::open(&recording_dir).expect("a killed recording opens");
     let cut = killed.truncated().expect("the recording says it is incomplete");
-    assert_eq!(cut.reason, vt_record::TruncationReason::Unfinished, "{cut:?}");
+    // Unfinished (between chunks) or torn (inside the next chunk's writes): both keep what was complete.
+    use vt_record::TruncationReason::{TornRecord, Unfinished};
+    assert!(matches!(cut.reason, Unfinished | TornRecord), "{cut:?}");
     let got = topics(&killed);
     assert!(!got.is_empty() && got.len() < full_topics.len(), "{} of {}", got.len(), full_topics.len());
     assert_eq!(got, full_topics[..got.len()], "the recorded messages are the first ones of the run, in order");
