@@ -45,6 +45,7 @@ enum Command {
     Cohort(commands::cohort::Args),
     Launch(commands::launch::Args),
     Audit(commands::audit::Args),
+    Replay(commands::replay::Args),
     Anonymise(commands::anonymise::Args),
     Keystore(commands::keystore::Args),
     #[cfg(feature = "rerun")]
@@ -73,6 +74,8 @@ fn main() -> ExitCode {
         Command::View(a) => commands::view::run(a),
         // Its own exit codes: 1 a node failed, 2 a bad launch file.
         Command::Launch(a) => return commands::launch::run(a),
+        // Its own exit codes, as `launch`: 1 the replay failed, 128 + signal when stopped.
+        Command::Replay(a) => return commands::replay::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

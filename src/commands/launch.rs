@@ -22,6 +22,9 @@ pub struct Args {
     /// Run the graph in this namespace instead of the file's (each worker on a domain needs its own).
     #[arg(long)]
     namespace: Option<String>,
+    /// Run the graph on this DDS domain instead of the file's `domain_id`.
+    #[arg(long, value_parser = clap::value_parser!(u32).range(0..=232))]
+    domain_id: Option<u32>,
     /// Run every node with DDS Security from this SROS2 keystore (enclave = the node's fully qualified
     /// name, strategy Enforce), as the launch file's `security:` does; every enclave is checked first.
     #[arg(long, value_name = "KEYSTORE")]
@@ -55,6 +58,9 @@ fn load(args: &Args) -> Result<LaunchFile, vt_launch::LaunchError> {
     if let Some(ns) = &args.namespace {
         file.set_namespace(ns)?;
     }
+    if let Some(id) = args.domain_id {
+        file.domain_id = vt_launch::DomainSpec::Id(id);
+    }
     for assignment in &args.set {
         file.apply_set(assignment)?;
     }
@@ -65,7 +71,7 @@ fn load(args: &Args) -> Result<LaunchFile, vt_launch::LaunchError> {
 }
 
 /// Names every failed node with its status; a clean stop by signal exits 128 + the signal, as a shell would.
-fn exit_code(outcome: &GraphOutcome) -> ExitCode {
+pub(crate) fn exit_code(outcome: &GraphOutcome) -> ExitCode {
     for node in outcome.failures() {
         eprintln!("error: node `{}` failed ({})", node.name, node.describe());
     }

@@ -15,6 +15,7 @@ pub mod metrics;
 pub mod phantom;
 pub mod register;
 mod registration_steps;
+pub mod replay;
 pub mod run;
 pub mod simulate;
 #[cfg(feature = "rerun")]

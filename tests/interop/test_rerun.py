@@ -173,3 +173,23 @@ def test_convergence_curves_of_the_steps_exist(rerun_run, run_rrd):
     assert {e.split("/")[2] for e in curves} == {step for step, _ in series}
     total = sum(len(run_rrd.column(f"{e}:Scalars:scalars", index="iteration")) for e in curves)
     assert total == sum(len(s.values) for _, s in series)
+
+
+def test_graph_run_with_the_inspect_node_logs_the_same_entities(rerun_run, run_rrd):
+    """On the node graph, `--rerun` adds the inspect node, which logs the messages live over DDS
+    (the whole test run is inside a private network namespace) and finishes the file on SIGTERM."""
+    root = rerun_run
+    run("run", root / "case" / "case.yaml", "--out", root / "graph_out", "--params", root / "quick.json",
+        "--rerun", root / "graph.rrd")
+    proc = subprocess.run([RERUN, "rrd", "verify", str(root / "graph.rrd")], capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    graph = Rrd(root / "graph.rrd")
+    try:
+        assert graph.entities() == run_rrd.entities()
+        fe = recorded(root)["/vt/fe/closure"]
+        assert len(graph.column("/world/fe/closure:Mesh3D:vertex_positions", index="sim_time")) == len(fe.frames)
+        tracked = recorded(root)["/vt/tracking/result"].tracked
+        (colours,) = graph.column("/world/strain/exact/areal:Mesh3D:vertex_colors")
+        assert len(colours) == len(tracked.vertices) // 3
+    finally:
+        graph.close()

@@ -38,4 +38,7 @@ pub use record::{
 pub use report::{AuditReport, RunAudit, StepAudit, Verdict};
 pub use rewrite::rewrite_recording;
 pub use steps::Step;
-pub use topics::{topic_for_name, topic_for_role, Delivery, RecordedTopic, DEFAULT_NAMESPACE, RECORDED_TOPICS};
+pub use topics::{
+    recorded_namespace, select_topics, topic_for_name, topic_for_role, Delivery, RecordedTopic, DEFAULT_NAMESPACE,
+    INPUTS_GROUP, INPUT_ROLES, RECORDED_TOPICS,
+};

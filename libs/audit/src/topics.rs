@@ -107,9 +107,67 @@ pub fn topic_for_role(role: &str) -> Option<&'static RecordedTopic> {
     RECORDED_TOPICS.iter().find(|t| t.role == role)
 }
 
+/// The roles ingest publishes: a case's inputs, what a fresh graph needs to run it again.
+pub const INPUT_ROLES: &[&str] = &[
+    roles::INFO,
+    roles::OPEN_FRAME,
+    roles::CLOSED_FRAME,
+    roles::OPEN_SEGMENTATION,
+    roles::CLOSED_SEGMENTATION,
+    roles::IMPORTED_SURFACE,
+];
+
+/// The word in a topic selection that stands for every topic of [`INPUT_ROLES`].
+pub const INPUTS_GROUP: &str = "inputs";
+
+/// The recorded topics a selection names (the record and replay nodes' `topics` parameter):
+/// names relative to the namespace as in [`RECORDED_TOPICS`], absolute in `namespace`, or
+/// [`INPUTS_GROUP`]; empty = every topic. In [`RECORDED_TOPICS`] order, each once.
+pub fn select_topics(names: &[String], namespace: &str) -> Result<Vec<&'static RecordedTopic>, String> {
+    if names.is_empty() {
+        return Ok(RECORDED_TOPICS.iter().collect());
+    }
+    let mut chosen = Vec::new();
+    for name in names {
+        if name == INPUTS_GROUP {
+            chosen.extend(RECORDED_TOPICS.iter().filter(|t| INPUT_ROLES.contains(&t.role)));
+            continue;
+        }
+        let topic = RECORDED_TOPICS
+            .iter()
+            .find(|t| t.relative_name == name.trim_start_matches('/') || t.name_in(namespace) == *name)
+            .ok_or_else(|| {
+                let known: Vec<&str> = RECORDED_TOPICS.iter().map(|t| t.relative_name).collect();
+                format!(
+                    "topics: `{name}` is not a recorded valvetrack topic (known: {}, or `{INPUTS_GROUP}`)",
+                    known.join(", ")
+                )
+            })?;
+        chosen.push(topic);
+    }
+    Ok(RECORDED_TOPICS.iter().filter(|t| chosen.contains(t)).collect())
+}
+
 /// The recorded topic an absolute topic name is (in any namespace).
 pub fn topic_for_name(topic: &str) -> Option<&'static RecordedTopic> {
     RECORDED_TOPICS.iter().find(|t| t.matches(topic))
+}
+
+/// The one namespace the valvetrack topics among `names` (absolute) are in (`/vt/case/info` →
+/// `/vt`; `/case/info` → `/`); `None` when none is a valvetrack topic, an error when they are in
+/// several.
+pub fn recorded_namespace<'a>(names: impl IntoIterator<Item = &'a str>) -> Result<Option<String>, String> {
+    let mut found: Option<String> = None;
+    for name in names {
+        let Some(topic) = topic_for_name(name) else { continue };
+        let ns = name.strip_suffix(topic.relative_name).unwrap_or("/").trim_end_matches('/');
+        let ns = if ns.is_empty() { "/".to_string() } else { ns.to_string() };
+        match &found {
+            Some(other) if *other != ns => return Err(format!("topics of two namespaces ({other} and {ns})")),
+            _ => found = Some(ns),
+        }
+    }
+    Ok(found)
 }
 
 #[cfg(test)]
@@ -126,6 +184,42 @@ mod tests {
         assert_eq!(topic_for_name("/vt/xdirect/registration"), None);
         assert_eq!(topic_for_name("/valvetrack/reports"), None);
         assert_eq!(topic_for_role("no such role"), None);
+    }
+
+    #[test]
+    fn a_selection_by_name_or_group_in_pipeline_order() {
+        assert_eq!(select_topics(&[], "/vt").unwrap().len(), RECORDED_TOPICS.len());
+        let names = ["strain/result".to_string(), "/vt/case/open_frame".to_string(), "strain/result".to_string()];
+        let picked: Vec<&str> = select_topics(&names, "/vt").unwrap().iter().map(|t| t.relative_name).collect();
+        assert_eq!(picked, ["case/open_frame", "strain/result"]);
+        let inputs: Vec<&str> =
+            select_topics(&[INPUTS_GROUP.to_string()], "/vt").unwrap().iter().map(|t| t.relative_name).collect();
+        assert_eq!(
+            inputs,
+            [
+                "case/info",
+                "case/open_frame",
+                "case/closed_frame",
+                "case/open_segmentation",
+                "case/closed_segmentation",
+                "case/imported_surface"
+            ]
+        );
+        let e = select_topics(&["progress".to_string()], "/vt").unwrap_err();
+        assert!(e.contains("`progress` is not a recorded valvetrack topic"), "{e}");
+        assert!(select_topics(&["/other/case/info".to_string()], "/vt").is_err());
+    }
+
+    #[test]
+    fn the_namespace_comes_from_the_topic_names() {
+        assert_eq!(
+            recorded_namespace(["/vt/w1/case/info", "/chatter", "/vt/w1/case/report"]).unwrap().as_deref(),
+            Some("/vt/w1")
+        );
+        assert_eq!(recorded_namespace(["/case/info"]).unwrap().as_deref(), Some("/"));
+        assert_eq!(recorded_namespace(["/chatter"]).unwrap(), None);
+        let e = recorded_namespace(["/a/case/info", "/b/case/report"]).unwrap_err();
+        assert!(e.contains("/a and /b"), "{e}");
     }
 
     #[test]

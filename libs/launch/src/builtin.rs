@@ -5,14 +5,15 @@ use crate::error::LaunchError;
 use crate::file::LaunchFile;
 
 /// (name, text) of every launch file in `launch_configs/`.
-pub const BUILTIN_LAUNCH_FILES: [(&str, &str); 3] = [
+pub const BUILTIN_LAUNCH_FILES: [(&str, &str); 4] = [
     ("single_case", include_str!("../../../launch_configs/single_case.yaml")),
     ("cohort", include_str!("../../../launch_configs/cohort.yaml")),
     ("worker", include_str!("../../../launch_configs/worker.yaml")),
+    ("replay_target", include_str!("../../../launch_configs/replay_target.yaml")),
 ];
 
 impl LaunchFile {
-    /// The built-in launch file `name` (`single_case`, `cohort`, `worker`).
+    /// The built-in launch file `name` (`single_case`, `cohort`, `worker`, `replay_target`).
     pub fn builtin(name: &str) -> Result<LaunchFile, LaunchError> {
         let (_, text) =
             BUILTIN_LAUNCH_FILES.iter().find(|(n, _)| *n == name).ok_or_else(|| LaunchError::BadArgument {

@@ -17,6 +17,7 @@ pub enum NodeKind {
     Coordinator,
     Record,
     Inspect,
+    Replay,
 }
 
 /// A parameter's default, in a form that can live in a `static`.
@@ -104,8 +105,18 @@ static INSPECT_PARAMS: &[ParamSpec] = &[
     spec("spawn", DefaultValue::Bool(false), "start the Rerun viewer from PATH and stream to it (needs a display)"),
 ];
 
+static REPLAY_PARAMS: &[ParamSpec] = &[
+    spec("recording", DefaultValue::Str(""), "the recording to re-publish: its directory or its .mcap file"),
+    spec("rate", DefaultValue::Double(1.0), "speed of the replay: 2 = twice as fast as recorded"),
+    spec("topics", DefaultValue::StrList(&[]), "topics to replay (relative names; `inputs` = what ingest publishes); empty = all"),
+    spec("loop", DefaultValue::Bool(false), "start again after the last message, until stopped"),
+    spec("out_dir", DefaultValue::Str(""), "rewrite the out_dir of each case/info (the fresh graph's files go there); empty = as recorded"),
+    spec("readers", DefaultValue::Int(-1), "readers each topic waits for before the replay starts (large messages: and their acks); -1 = its consumers in the graph"),
+    spec("linger_s", DefaultValue::Double(2.0), "after the last message, keep the publishers this long for late readers (s)"),
+];
+
 impl NodeKind {
-    pub const ALL: [NodeKind; 8] = [
+    pub const ALL: [NodeKind; 9] = [
         NodeKind::Ingest,
         NodeKind::Medial,
         NodeKind::Fesim,
@@ -114,6 +125,7 @@ impl NodeKind {
         NodeKind::Coordinator,
         NodeKind::Record,
         NodeKind::Inspect,
+        NodeKind::Replay,
     ];
 
     /// The kind's name in launch files (`node: ingest`).
@@ -127,6 +139,7 @@ impl NodeKind {
             NodeKind::Coordinator => "coordinator",
             NodeKind::Record => "record",
             NodeKind::Inspect => "inspect",
+            NodeKind::Replay => "replay",
         }
     }
 
@@ -141,6 +154,7 @@ impl NodeKind {
             NodeKind::Coordinator => "vt-coordinator",
             NodeKind::Record => "vt-record-node",
             NodeKind::Inspect => "vt-inspect-node",
+            NodeKind::Replay => "vt-replay-node",
         }
     }
 
@@ -160,6 +174,7 @@ impl NodeKind {
             NodeKind::Coordinator => COORDINATOR_PARAMS,
             NodeKind::Record => RECORD_PARAMS,
             NodeKind::Inspect => INSPECT_PARAMS,
+            NodeKind::Replay => REPLAY_PARAMS,
             NodeKind::Medial | NodeKind::Fesim | NodeKind::Register | NodeKind::Strain => &[],
         }
     }

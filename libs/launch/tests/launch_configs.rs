@@ -1,4 +1,4 @@
-//! Every launch file shipped in launch_configs/ loads and validates, and the three documented roles are what
+//! Every launch file shipped in launch_configs/ loads and validates, and the documented roles are what
 //! their comments say.
 
 use std::path::PathBuf;
@@ -29,7 +29,7 @@ fn every_shipped_launch_file_validates() {
         }
     }
     names.sort();
-    assert_eq!(names, ["cohort", "single_case", "worker"]);
+    assert_eq!(names, ["cohort", "replay_target", "single_case", "worker"]);
 }
 
 #[test]
@@ -60,6 +60,14 @@ fn the_three_roles_have_the_documented_nodes_and_domains() {
     assert!(!worker.localhost_only);
     assert_eq!(worker.namespace, "/vt/worker");
     assert!(worker.nodes.iter().all(|n| n.args.namespace() == "/vt/worker" && !n.stops_graph));
+
+    // A replayed case's graph: the step nodes and a recorder, no ingest or coordinator; it runs until stopped.
+    let target = load("replay_target");
+    let mut steps = WORKER_KINDS[1..].to_vec();
+    steps.push(NodeKind::Record);
+    assert_eq!(kinds(&target), steps);
+    assert_eq!(target.namespace, "/vt");
+    assert!(target.nodes.iter().all(|n| !n.stops_graph));
 }
 
 #[test]
@@ -70,5 +78,5 @@ fn the_built_in_launch_files_are_the_shipped_ones() {
         assert_eq!(LaunchFile { origin: shipped.origin.clone(), ..built_in }, shipped, "{name}");
     }
     let err = LaunchFile::builtin("cluster").unwrap_err().to_string();
-    assert!(err.contains("no launch file `cluster`; built in: single_case, cohort, worker"), "{err}");
+    assert!(err.contains("no launch file `cluster`; built in: single_case, cohort, worker, replay_target"), "{err}");
 }

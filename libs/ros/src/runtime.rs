@@ -212,6 +212,11 @@ impl NodeRuntime {
         &mut self.node
     }
 
+    /// The ros2-client node for queries (matched readers of a publisher).
+    pub fn ros_node_ref(&self) -> &Node {
+        &self.node
+    }
+
     /// Escape hatch: the ros2-client context (and through it the RustDDS participant).
     pub fn context(&self) -> &Context {
         &self.context

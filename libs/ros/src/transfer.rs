@@ -30,6 +30,10 @@ use crate::topics::{QosClass, TopicSpec};
 /// Chunks a reader may hold unread before DDS drops the oldest (far above any window).
 const READER_CACHE_CHUNKS: i32 = 4096;
 
+/// How long a publisher waits, after its required readers acknowledged, for the other readers that
+/// were matched when it sent (watchers).
+pub const WATCHER_GRACE: Duration = Duration::from_secs(10);
+
 /// What one transfer was.
 #[derive(Clone, Debug, PartialEq)]
 pub struct TransferInfo {
@@ -204,8 +208,11 @@ impl<T: RosMessage> LargePublisher<T> {
     }
 
     /// Sends `message` once at least `min_readers` chunk readers are matched (waiting up to
-    /// transfer_timeout_s), then waits until `min_readers` readers acknowledged it. A reader's integrity
-    /// failure is an error naming the reader.
+    /// transfer_timeout_s), then waits until `min_readers` readers acknowledged it — and, for at most
+    /// [`WATCHER_GRACE`] more, until every reader matched when it was sent did (watchers such as the
+    /// recorder and the inspect node: a graph that stops right after its last message must not stop
+    /// before they have it; a watcher that is gone costs the grace, never an error). A reader's
+    /// integrity failure is an error naming the reader.
     pub async fn publish(&mut self, message: &T, min_readers: usize) -> Result<TransferInfo, RosError> {
         let cdr = vt_msgs::encode(message)
             .map_err(|e| RosError::Encode { topic: self.topic.clone(), message: e.to_string() })?;
@@ -222,6 +229,7 @@ impl<T: RosMessage> LargePublisher<T> {
         min_readers: usize,
     ) -> Result<TransferInfo, RosError> {
         self.wait_for_readers(min_readers).await?;
+        let matched = self.matched_readers();
         let transfer_id = self.next_transfer;
         self.next_transfer = self.next_transfer.wrapping_add(1);
         let started = Instant::now();
@@ -247,7 +255,7 @@ impl<T: RosMessage> LargePublisher<T> {
                 Err(_) => return Err(self.publish_error(format!("chunk {index} of {count} not accepted in time"))),
             }
         }
-        let readers = self.wait_for_acks(transfer_id, min_readers, deadline).await?;
+        let readers = self.wait_for_acks(transfer_id, min_readers, matched, deadline).await?;
         Ok(TransferInfo {
             topic: self.topic.clone(),
             writer: self.writer_name.clone(),
@@ -279,11 +287,28 @@ impl<T: RosMessage> LargePublisher<T> {
         Ok(())
     }
 
-    async fn wait_for_acks(&self, transfer_id: u64, wanted: usize, deadline: Instant) -> Result<Vec<String>, RosError> {
+    /// The acks of `transfer_id`: `wanted` of them by `deadline` (else an error), then those of the
+    /// other readers `matched` at sending for at most [`WATCHER_GRACE`] (while they stay matched).
+    async fn wait_for_acks(
+        &mut self,
+        transfer_id: u64,
+        wanted: usize,
+        matched: usize,
+        deadline: Instant,
+    ) -> Result<Vec<String>, RosError> {
         let mut readers = HashSet::new();
-        while readers.len() < wanted {
-            let left = deadline.saturating_duration_since(Instant::now());
+        let mut grace_ends: Option<Instant> = None;
+        loop {
+            if readers.len() >= wanted {
+                let ends = *grace_ends.get_or_insert_with(|| Instant::now() + WATCHER_GRACE);
+                if readers.len() >= matched.min(self.matched_readers()) || Instant::now() >= ends {
+                    break;
+                }
+            }
+            let until = grace_ends.map_or(deadline, |ends| ends.min(Instant::now() + Duration::from_millis(100)));
+            let left = until.saturating_duration_since(Instant::now());
             let ack = match tokio::time::timeout(left, self.acks.async_take()).await {
+                Err(_) if grace_ends.is_some() => continue,
                 Err(_) => {
                     return Err(RosError::AckTimeout {
                         topic: self.topic.clone(),
