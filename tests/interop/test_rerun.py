@@ -193,3 +193,39 @@ def test_graph_run_with_the_inspect_node_logs_the_same_entities(rerun_run, run_r
         assert len(colours) == len(tracked.vertices) // 3
     finally:
         graph.close()
+
+
+def test_a_strain_result_before_its_tracking_is_still_shown(rerun_run, run_rrd):
+    """Two topics have no order between them on DDS: the inspect node may get strain/result before
+    tracking/result. A copy of the recording with the strain result logged first (raw MCAP records,
+    written by the PyPI mcap writer) views with the same entities."""
+    from mcap.writer import Writer
+
+    src = rerun_run / "out" / "recording" / "recording_0.mcap"
+    dst = rerun_run / "strain_first.mcap"
+    with open(src, "rb") as f:
+        reader = make_reader(f)
+        records = list(reader.iter_messages())
+    times = {channel.topic: message.log_time for _, channel, message in records}
+    early = times["/vt/tracking/result"] - 1
+    with open(dst, "wb") as out:
+        writer = Writer(out)
+        writer.start(profile="ros2", library="test_rerun.py")
+        schemas, channels = {}, {}
+        for schema, channel, message in records:
+            if schema.id not in schemas:
+                schemas[schema.id] = writer.register_schema(schema.name, schema.encoding, schema.data)
+            if channel.id not in channels:
+                channels[channel.id] = writer.register_channel(
+                    channel.topic, channel.message_encoding, schemas[schema.id], channel.metadata)
+        for schema, channel, message in sorted(
+                records, key=lambda r: early if r[1].topic == "/vt/strain/result" else r[2].log_time):
+            t = early if channel.topic == "/vt/strain/result" else message.log_time
+            writer.add_message(channels[channel.id], t, message.data, t)
+        writer.finish()
+    run("view", dst, "--out", rerun_run / "strain_first.rrd")
+    view = Rrd(rerun_run / "strain_first.rrd")
+    try:
+        assert view.entities() == run_rrd.entities()
+    finally:
+        view.close()

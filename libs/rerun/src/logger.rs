@@ -66,6 +66,8 @@ pub struct RunLogger {
     fe_frames: BTreeSet<u32>,
     fe_topology: bool,
     tracked: Option<TriMesh>,
+    /// A strain result that came before its tracked mesh (two topics: DDS keeps no order between them).
+    strain_waiting: Option<StrainResult>,
     log_lines: i64,
     progress_seen: Option<(String, u32)>,
     /// Leaflet label → colour, as in the annotation context (Rerun's meshes take colours, not class ids).
@@ -96,6 +98,7 @@ impl RunLogger {
             fe_frames: BTreeSet::new(),
             fe_topology: false,
             tracked: None,
+            strain_waiting: None,
             log_lines: 0,
             progress_seen: None,
             leaflet_colours: BTreeMap::new(),
@@ -188,7 +191,11 @@ impl RunLogger {
             CaseMsg::Tracking(t) => {
                 self.tracked = Some(graph("tracking/result tracked", convert::mesh_from_msg(&t.tracked))?);
                 let labels = volume_labels(&t.proposed)?;
-                self.overlay(Frame::Closed, "proposed", labels)
+                self.overlay(Frame::Closed, "proposed", labels)?;
+                match self.strain_waiting.take() {
+                    Some(strain) => self.strain(&strain),
+                    None => Ok(()),
+                }
             }
             CaseMsg::Strain(s) => self.strain(s),
             CaseMsg::Report(r) => self.report(r),
@@ -330,10 +337,11 @@ impl RunLogger {
         Ok(())
     }
 
+    /// The strain maps on the tracked mesh; a strain result that comes first waits for it.
     fn strain(&mut self, s: &StrainResult) -> Result<(), RerunError> {
         let Some(tracked) = &self.tracked else {
-            return self
-                .text(TextLog::new("strain without a tracked mesh: not shown").with_level(rerun::TextLogLevel::WARN));
+            self.strain_waiting = Some(s.clone());
+            return Ok(());
         };
         let mut ranges = String::from("\n\n| colour scale | mode | from | to |\n|---|---|---|---|\n");
         for (mode, field) in [("exact", &s.exact), ("paper", &s.paper)] {
@@ -391,6 +399,9 @@ impl RunLogger {
     /// [`sink::FLUSH_TIMEOUT`] and closes it (a file gets its footer).
     pub fn finish(mut self) -> Result<LogSummary, RerunError> {
         self.flush_slices(true)?;
+        if self.strain_waiting.is_some() {
+            self.text(TextLog::new("strain without a tracked mesh: not shown").with_level(rerun::TextLogLevel::WARN))?;
+        }
         if self.summary.other_runs > 0 {
             let line = format!("{} messages of other runs than {} left out", self.summary.other_runs, self.run_id());
             self.text(TextLog::new(line).with_level(rerun::TextLogLevel::WARN))?;
