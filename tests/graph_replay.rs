@@ -4,7 +4,8 @@
 //!   (launch_configs/replay_target.yaml), make the same files bit for bit (report.json without
 //!   its wall times), and the fresh graph's own recording audits clean.
 //! - Every message comes out with the recorded bytes at the recorded time since the first,
-//!   divided by the rate (a record node as the listener: its log times are receive times).
+//!   divided by the rate, never early and late by at most its transfer (a record node as the
+//!   listener: its log times are receive times).
 //!
 //! Each test runs its graph and replay on a network namespace of its own (tests/common/hosts.rs),
 //! so no other test's graph hears them whatever its domain.
@@ -156,14 +157,20 @@ fn replay_keeps_the_recorded_bytes_and_timing_at_the_rate() {
     want_sorted.sort();
     got_sorted.sort();
     assert!(got_sorted == want_sorted, "the listener heard other messages or bytes than the recording holds");
-    // Each message at its recorded offset / 2 (0.4 s apart) from the first, give or take the
-    // chunked transfer of a volume and a loaded machine.
+    // Each message at its recorded offset / 2 (0.4 s apart) from the first: never early, and late by
+    // at most its transfer (heard = reassembled: a 35 MB tracking result takes ~0.4 s on a loaded
+    // machine) and some scheduling noise. At the recorded speed the 12th would come 4.4 s late.
     let first = got.iter().map(|g| g.2).min().unwrap();
     for (topic, data, at) in &got {
         let index = sent.iter().position(|(t, d)| t == topic && d == data).unwrap();
         let offset = (at - first) as f64 * 1e-9;
         let planned = index as f64 * 0.4;
-        assert!((offset - planned).abs() < 0.35, "{topic}: heard at +{offset:.3} s, planned +{planned:.3} s");
+        let transfer = data.len() as f64 / 50e6;
+        assert!(
+            offset > planned - 0.15 && offset < planned + 0.3 + transfer,
+            "{topic}: heard at +{offset:.3} s, planned +{planned:.3} s ({} bytes)",
+            data.len()
+        );
     }
 }
 

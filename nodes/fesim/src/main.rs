@@ -74,8 +74,11 @@ async fn run(mut rt: NodeRuntime) -> anyhow::Result<()> {
             else {
                 return;
             };
+            // The frames inside the closure have empty headers (its content hash covers them so); on
+            // their own topic each carries the closure's, so a watcher knows its case and run.
             for frame in &closure.frames {
-                steps.publish(&frames, &info, frame.clone()).await;
+                let frame = vt_msgs::FeFrame { header: closure.header.clone(), ..frame.clone() };
+                steps.publish(&frames, &info, frame).await;
             }
             steps.publish_large(&closures, &topics::FE_CLOSURE, &info, &closure).await;
         });

@@ -7,6 +7,9 @@
 //!   `case/open_frame` and prints `received BYTES SHA256 SECONDS` for each, then `peak_rss_mib X`.
 //! - `vt-ros-probe send DOMAIN NAMESPACE MIB CHUNK_BYTES WINDOW [TIMEOUT_S]`: an ingest node that sends one MIB-MiB volume to one
 //!   reader and prints `sent BYTES SHA256 SECONDS` and `peak_rss_mib X`.
+//!
+//! With the SROS2 variables set (ROS_SECURITY_ENABLE=true, ROS_SECURITY_KEYSTORE, ROS_SECURITY_ENCLAVE) the node
+//! is secured, which is how DDS Security between two processes was measured (README, DDS Security).
 
 use std::process::ExitCode;
 use std::time::Duration;
@@ -25,9 +28,11 @@ fn node(kind: NodeKind, namespace: &str, extra: &[(&str, &str)]) -> Result<NodeA
     Ok(args)
 }
 
+/// Loopback only; secured when the SROS2 variables say so (ROS_SECURITY_ENABLE=true, …).
 fn options(domain: &str) -> Result<RuntimeOptions, String> {
     let mut options = RuntimeOptions::new(vt_ros::parse_domain_id(Some(domain)).map_err(|e| e.to_string())?);
     options.localhost_only = true;
+    options.security = vt_ros::SecurityOptions::from_env().map_err(|e| e.to_string())?;
     Ok(options)
 }
 
