@@ -70,3 +70,32 @@ fn cohort_without_any_readable_report_fails_clearly() {
     assert!(stderr.contains("no report could be read") && stderr.contains("nothing-here"), "{stderr}");
     assert!(!stderr.contains("panicked"));
 }
+
+/// A cohort runs each case as `run --in-process` does and records it: the same files (report.json
+/// without its wall times), and the case's recording audits clean.
+#[test]
+fn cohort_cases_are_recorded_and_give_the_run_s_files() {
+    let tmp = tempfile::tempdir().unwrap();
+    let case = tmp.path().join("case");
+    let made = valvetrack(&[&"phantom", &"--size", &"small", &"--seed", &"4", &"--out", &case]);
+    assert!(made.status.success(), "{}", String::from_utf8_lossy(&made.stderr));
+    let params = tmp.path().join("quick.json");
+    fs::write(&params, common::QUICK).unwrap();
+    let manifest = case.join("case.yaml");
+    let (single, cohort) = (tmp.path().join("single"), tmp.path().join("cohort"));
+    let run = valvetrack(&[&"run", &manifest, &"--out", &single, &"--params", &params, &"--in-process"]);
+    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    let run = valvetrack(&[&"cohort", &manifest, &"--params", &params, &"--out", &cohort]);
+    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    let ids: Vec<_> = fs::read_dir(cohort.join("cases")).unwrap().map(|e| e.unwrap().path()).collect();
+    let [dir] = ids.as_slice() else { panic!("{ids:?}") };
+    let without_timings = |path: &Path| {
+        let mut v: serde_json::Value = serde_json::from_slice(&fs::read(path).unwrap()).unwrap();
+        v.as_object_mut().unwrap().remove("timings_s");
+        v
+    };
+    assert_eq!(without_timings(&dir.join("report.json")), without_timings(&single.join("report.json")));
+    let audit = valvetrack(&[&"audit", &dir.join("recording")]);
+    let table = String::from_utf8_lossy(&audit.stdout);
+    assert!(audit.status.success() && table.contains("passed: every step re-computes bit for bit"), "{table}");
+}

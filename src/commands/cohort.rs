@@ -10,7 +10,8 @@ use vt_report::{CaseFailure, CaseOutcome, Cohort};
 /// direct vs proposed, mean ± SD, next to the paper's numbers), Table 4 (per case) and a
 /// Fig. 7-like strain figure.
 ///
-/// Each case CASE.yaml runs into OUT/cases/<case_id>/ (as `valvetrack run` would); a case
+/// Each case CASE.yaml runs into OUT/cases/<case_id>/ (as `valvetrack run --in-process` would,
+/// recorded into OUT/cases/<case_id>/recording unless --no-record); a case
 /// that fails is listed with its error and does not stop the others. `--jobs` cases run at
 /// once, sharing the threads (results do not depend on it).
 ///
@@ -34,6 +35,10 @@ pub struct Args {
     /// Output directory (created if needed).
     #[arg(long)]
     out: PathBuf,
+    /// Do not record the cases (by default each case's messages go to OUT/cases/<case id>/recording,
+    /// which `valvetrack audit` re-computes).
+    #[arg(long)]
+    no_record: bool,
 }
 
 /// The report.json of a case directory, or the path itself when it names a file.
@@ -50,16 +55,16 @@ fn load(path: &Path) -> CaseOutcome {
     vt_report::read_report(&file).map_err(|e| CaseFailure { case: file.display().to_string(), error: e.to_string() })
 }
 
-/// Runs one case into `dir`; any error becomes the case's listed failure.
-fn run_one(manifest: &Path, params: &vt_pipeline::PipelineParams, out: &Path) -> CaseOutcome {
+/// Runs one case into OUT/cases/<case id>/ as `valvetrack run --in-process` does, recorded into
+/// its `recording/` unless `record` is false; any error becomes the case's listed failure.
+fn run_one(manifest: &Path, params: &vt_pipeline::PipelineParams, out: &Path, record: bool) -> CaseOutcome {
     let failure =
         |error: anyhow::Error| CaseFailure { case: manifest.display().to_string(), error: format!("{error:#}") };
     let run = || -> Result<vt_report::CaseReport> {
         let (case, _warnings) = vt_case::Case::load(manifest)?;
         let dir = out.join("cases").join(&case.manifest.case_id);
-        let mut outcome = vt_pipeline::run_case(&case, params, &vt_observe::Silent)?;
-        vt_pipeline::write_outputs(&mut outcome, &dir).with_context(|| format!("writing {}", dir.display()))?;
-        Ok(outcome.report)
+        let recording = record.then(|| dir.join("recording"));
+        super::audit::run_in_process(&case, params, &dir, recording.as_deref(), true, &vt_observe::Silent)
     };
     run().map_err(failure)
 }
@@ -81,7 +86,7 @@ fn run_cases(args: &Args) -> Result<Vec<CaseOutcome>> {
             scope.spawn(move || loop {
                 let i = next.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
                 let Some(manifest) = args.cases.get(i) else { break };
-                let outcome = pool.install(|| run_one(manifest, params, &args.out));
+                let outcome = pool.install(|| run_one(manifest, params, &args.out, !args.no_record));
                 match &outcome {
                     Ok(r) => println!("done: {} ({:.0} s)", r.case_id, r.timings_s.get("total").unwrap_or(&0.0)),
                     Err(f) => println!("failed: {}: {}", f.case, f.error),
