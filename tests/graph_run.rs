@@ -76,7 +76,9 @@ fn a_coordinator_without_workers_stops_with_a_clear_error() {
     let case = tmp.path().join("case");
     ok(&[&"phantom", &"--size", &"small", &"--seed", &"4", &"--out", &case]);
     let coordinator = Path::new(env!("CARGO_BIN_EXE_valvetrack")).with_file_name("vt-coordinator");
-    let domain = 200 + std::process::id() % 30;
+    // 200–209: apart from the other test of this binary (211–230), which runs at the same time and whose
+    // worker this coordinator would otherwise take and then wait for once it is gone.
+    let domain = 200 + std::process::id() % 10;
     let out = Command::new(coordinator)
         .args(["--ros-args", "-p", &format!("cases:=[{:?}]", case.join("case.yaml").display().to_string())])
         .args(["-p", "wait_for_workers_s:=2.0", "-p", &format!("out:={}", tmp.path().join("out").display())])
