@@ -40,5 +40,5 @@ pub use rewrite::rewrite_recording;
 pub use steps::Step;
 pub use topics::{
     recorded_namespace, select_topics, topic_for_name, topic_for_role, Delivery, RecordedTopic, DEFAULT_NAMESPACE,
-    INPUTS_GROUP, INPUT_ROLES, RECORDED_TOPICS,
+    INPUTS_GROUP, RECORDED_TOPICS,
 };

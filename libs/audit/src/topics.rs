@@ -5,6 +5,8 @@
 //! (vt-ros `topics.rs`, checked by this crate's tests).
 
 use vt_graph::roles;
+
+use crate::Step;
 use vt_msgs::{CaseInfo, CaseReport, DirectRegistration, FeClosure, MedialModel, RosMessage, StrainResult};
 use vt_msgs::{Marker, TrackingResult, TriangleMesh, Volume};
 use vt_record::{qos_yaml, QosDurability, QosHistory, QosProfile, QosReliability};
@@ -107,17 +109,8 @@ pub fn topic_for_role(role: &str) -> Option<&'static RecordedTopic> {
     RECORDED_TOPICS.iter().find(|t| t.role == role)
 }
 
-/// The roles ingest publishes: a case's inputs, what a fresh graph needs to run it again.
-pub const INPUT_ROLES: &[&str] = &[
-    roles::INFO,
-    roles::OPEN_FRAME,
-    roles::CLOSED_FRAME,
-    roles::OPEN_SEGMENTATION,
-    roles::CLOSED_SEGMENTATION,
-    roles::IMPORTED_SURFACE,
-];
-
-/// The word in a topic selection that stands for every topic of [`INPUT_ROLES`].
+/// The word in a topic selection that stands for the case's inputs: what ingest publishes
+/// (`Step::Ingest.outputs()`), what a fresh graph needs to run the case again.
 pub const INPUTS_GROUP: &str = "inputs";
 
 /// The recorded topics a selection names (the record and replay nodes' `topics` parameter):
@@ -130,7 +123,7 @@ pub fn select_topics(names: &[String], namespace: &str) -> Result<Vec<&'static R
     let mut chosen = Vec::new();
     for name in names {
         if name == INPUTS_GROUP {
-            chosen.extend(RECORDED_TOPICS.iter().filter(|t| INPUT_ROLES.contains(&t.role)));
+            chosen.extend(RECORDED_TOPICS.iter().filter(|t| Step::Ingest.outputs().contains(&t.role)));
             continue;
         }
         let topic = RECORDED_TOPICS

@@ -46,3 +46,30 @@ pub fn failure_report(case_id: &str, run_id: &str, node: &str, step: &str, error
         ..Default::default()
     }
 }
+
+#[doc(hidden)]
+pub use vt_msgs as __vt_msgs;
+
+/// Calls `$f::<T>(args)` for the recorded message type named `$type_name` (a type of vt-audit's
+/// `RECORDED_TOPICS`); `None` for any other type. The record and replay nodes dispatch on the
+/// recorded type names with it; their tests check that it covers vt-audit's map.
+#[macro_export]
+macro_rules! for_recorded_type {
+    ($type_name:expr, $f:ident ( $($arg:expr),* )) => {{
+        use $crate::__vt_msgs::RosMessage as _;
+        use $crate::__vt_msgs as m;
+        match $type_name {
+            m::CaseInfo::TYPE_NAME => Some($f::<m::CaseInfo>($($arg),*)),
+            m::Volume::TYPE_NAME => Some($f::<m::Volume>($($arg),*)),
+            m::TriangleMesh::TYPE_NAME => Some($f::<m::TriangleMesh>($($arg),*)),
+            m::DirectRegistration::TYPE_NAME => Some($f::<m::DirectRegistration>($($arg),*)),
+            m::MedialModel::TYPE_NAME => Some($f::<m::MedialModel>($($arg),*)),
+            m::FeClosure::TYPE_NAME => Some($f::<m::FeClosure>($($arg),*)),
+            m::TrackingResult::TYPE_NAME => Some($f::<m::TrackingResult>($($arg),*)),
+            m::StrainResult::TYPE_NAME => Some($f::<m::StrainResult>($($arg),*)),
+            m::CaseReport::TYPE_NAME => Some($f::<m::CaseReport>($($arg),*)),
+            m::Marker::TYPE_NAME => Some($f::<m::Marker>($($arg),*)),
+            _ => None,
+        }
+    }};
+}

@@ -93,26 +93,6 @@ plain_recordable!(
     Marker
 );
 
-/// Calls `$f::<T>(args)` for the message type named `$type_name`; `None` for a type this node
-/// does not know (the test `every_recorded_type_is_handled` keeps this list complete).
-macro_rules! for_type {
-    ($type_name:expr, $f:ident ( $($arg:expr),* )) => {
-        match $type_name {
-            CaseInfo::TYPE_NAME => Some($f::<CaseInfo>($($arg),*)),
-            Volume::TYPE_NAME => Some($f::<Volume>($($arg),*)),
-            TriangleMesh::TYPE_NAME => Some($f::<TriangleMesh>($($arg),*)),
-            DirectRegistration::TYPE_NAME => Some($f::<DirectRegistration>($($arg),*)),
-            MedialModel::TYPE_NAME => Some($f::<MedialModel>($($arg),*)),
-            FeClosure::TYPE_NAME => Some($f::<FeClosure>($($arg),*)),
-            TrackingResult::TYPE_NAME => Some($f::<TrackingResult>($($arg),*)),
-            StrainResult::TYPE_NAME => Some($f::<StrainResult>($($arg),*)),
-            CaseReport::TYPE_NAME => Some($f::<CaseReport>($($arg),*)),
-            Marker::TYPE_NAME => Some($f::<Marker>($($arg),*)),
-            _ => None,
-        }
-    };
-}
-
 fn received<T: Recordable>(
     topic: &'static RecordedTopic,
     name: &str,
@@ -250,7 +230,7 @@ async fn run(mut rt: NodeRuntime) -> anyhow::Result<()> {
             continue;
         };
         let (tx, log2) = (tx.clone(), log.clone());
-        match for_type!(topic.type_name, subscribe(&mut rt, spec, topic, tx, log2)) {
+        match vt_nodes::for_recorded_type!(topic.type_name, subscribe(&mut rt, spec, topic, tx, log2)) {
             Some(result) => result?,
             None => {
                 log.warn(&format!(
@@ -340,7 +320,12 @@ mod tests {
     #[test]
     fn every_recorded_type_is_handled_and_every_recorded_topic_is_a_graph_topic() {
         for t in vt_audit::RECORDED_TOPICS {
-            assert!(for_type!(t.type_name, known()).is_some(), "{}: add {} to for_type!", t.relative_name, t.type_name);
+            assert!(
+                vt_nodes::for_recorded_type!(t.type_name, known()).is_some(),
+                "{}: add {} to vt_nodes::for_recorded_type!",
+                t.relative_name,
+                t.type_name
+            );
             let spec = topics::find_topic(t.relative_name).unwrap();
             assert_eq!(spec.type_name, t.type_name);
         }

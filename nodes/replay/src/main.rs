@@ -24,8 +24,7 @@ use std::time::{Duration, Instant};
 
 use vt_audit::RecordedTopic;
 use vt_launch::NodeKind;
-use vt_msgs::{CaseInfo, CaseReport, DirectRegistration, FeClosure, Marker, MedialModel, RosMessage, StrainResult};
-use vt_msgs::{TrackingResult, TriangleMesh, Volume};
+use vt_msgs::RosMessage;
 use vt_nodes::{min_readers, node_main};
 use vt_record::Recording;
 use vt_ros::transfer::LargePublisher;
@@ -89,26 +88,6 @@ fn replayer<T: RosMessage + Send + Sync + 'static>(
     })
 }
 
-/// Calls `$f::<T>(args)` for the message type named `$type_name`; `None` for a type this node
-/// does not know (the test `every_recorded_type_is_handled` keeps the list complete).
-macro_rules! for_type {
-    ($type_name:expr, $f:ident ( $($arg:expr),* )) => {
-        match $type_name {
-            CaseInfo::TYPE_NAME => Some($f::<CaseInfo>($($arg),*)),
-            Volume::TYPE_NAME => Some($f::<Volume>($($arg),*)),
-            TriangleMesh::TYPE_NAME => Some($f::<TriangleMesh>($($arg),*)),
-            DirectRegistration::TYPE_NAME => Some($f::<DirectRegistration>($($arg),*)),
-            MedialModel::TYPE_NAME => Some($f::<MedialModel>($($arg),*)),
-            FeClosure::TYPE_NAME => Some($f::<FeClosure>($($arg),*)),
-            TrackingResult::TYPE_NAME => Some($f::<TrackingResult>($($arg),*)),
-            StrainResult::TYPE_NAME => Some($f::<StrainResult>($($arg),*)),
-            CaseReport::TYPE_NAME => Some($f::<CaseReport>($($arg),*)),
-            Marker::TYPE_NAME => Some($f::<Marker>($($arg),*)),
-            _ => None,
-        }
-    };
-}
-
 /// One publisher per replayed topic, and the readers it waits for.
 struct Publisher {
     topic: &'static RecordedTopic,
@@ -127,7 +106,7 @@ fn publishers(rt: &mut NodeRuntime, planned: &[Planned], readers: Option<usize>)
         }
         let spec = topics::find_topic(m.topic.relative_name)
             .ok_or_else(|| anyhow::anyhow!("{}: not a topic of the graph (vt-ros topics.rs)", m.topic.relative_name))?;
-        let replayer = for_type!(m.topic.type_name, replayer(rt, spec)).ok_or_else(|| {
+        let replayer = vt_nodes::for_recorded_type!(m.topic.type_name, replayer(rt, spec)).ok_or_else(|| {
             anyhow::anyhow!("{}: type {} is not known to the replay node", m.topic.relative_name, m.topic.type_name)
         })??;
         made.push(Publisher { topic: m.topic, spec, replayer, readers: readers.unwrap_or_else(|| min_readers(spec)) });
@@ -281,16 +260,6 @@ async fn run(mut rt: NodeRuntime) -> anyhow::Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    fn known<T: RosMessage>() {}
-
-    #[test]
-    fn every_recorded_type_is_handled_and_every_recorded_topic_is_a_graph_topic() {
-        for t in vt_audit::RECORDED_TOPICS {
-            assert!(for_type!(t.type_name, known()).is_some(), "{}: add {} to for_type!", t.relative_name, t.type_name);
-            assert_eq!(topics::find_topic(t.relative_name).unwrap().type_name, t.type_name);
-        }
-    }
 
     #[test]
     fn the_inputs_group_is_what_ingest_publishes() {
