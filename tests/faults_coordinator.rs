@@ -15,8 +15,11 @@ mod common;
 mod faults;
 #[path = "common/hosts.rs"]
 mod hosts;
+#[path = "common/workers.rs"]
+mod workers;
 use faults::{bin_dir, case_id, quick_params, small_case, wait_exit, Lines};
 use hosts::Hosts;
+use workers::worker;
 
 fn coordinator(hosts: &Hosts, cases: &[PathBuf], out: &Path, params: &Path, domain: &str, tag: &str) -> (Child, Lines) {
     let list = cases.iter().map(|c| format!("{:?}", c.display().to_string())).collect::<Vec<_>>().join(", ");
@@ -43,16 +46,7 @@ fn a_restarted_coordinator_finishes_the_cohort_without_running_any_case_twice() 
     let hosts = Hosts::new(&["coord", "w1"]);
     let domain = (120 + std::process::id() % 50).to_string();
 
-    let mut cmd = hosts.command("w1", env!("CARGO_BIN_EXE_valvetrack"));
-    cmd.args(["launch", "launch_configs/worker.yaml", "--namespace", "/vt/w1"])
-        .args(["--set", "ingest.worker_name=w1", "--set", "ingest.heartbeat_period_s=0.3"])
-        .env("ROS_DOMAIN_ID", &domain)
-        .env("VALVETRACK_NODE_DIR", bin_dir())
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped());
-    let mut worker = Hosts::spawn(&mut cmd);
-    let worker_log = Lines::of(&mut worker, "w1");
+    let (mut worker, worker_log) = worker(&hosts, "w1", "w1", &domain);
 
     let (mut first, first_log) = coordinator(&hosts, &cases, &out, &params, &domain, "coordinator 1");
     let long = Duration::from_secs(180);

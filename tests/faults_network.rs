@@ -13,8 +13,11 @@ mod common;
 mod faults;
 #[path = "common/hosts.rs"]
 mod hosts;
+#[path = "common/workers.rs"]
+mod workers;
 use faults::{assert_same_outputs, bin_dir, case_id, clean_run, quick_params, small_case, wait_exit, Lines};
 use hosts::Hosts;
+use workers::worker;
 
 #[test]
 fn a_case_survives_its_worker_s_link_cut_and_restored_with_one_result() {
@@ -29,16 +32,7 @@ fn a_case_survives_its_worker_s_link_cut_and_restored_with_one_result() {
     let hosts = Hosts::new(&["coord", "w1"]);
     let domain = (170 + std::process::id() % 50).to_string();
 
-    let mut cmd = hosts.command("w1", env!("CARGO_BIN_EXE_valvetrack"));
-    cmd.args(["launch", "launch_configs/worker.yaml", "--namespace", "/vt/w1"])
-        .args(["--set", "ingest.worker_name=w1", "--set", "ingest.heartbeat_period_s=0.3"])
-        .env("ROS_DOMAIN_ID", &domain)
-        .env("VALVETRACK_NODE_DIR", bin_dir())
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped());
-    let mut worker = Hosts::spawn(&mut cmd);
-    let worker_log = Lines::of(&mut worker, "w1");
+    let (mut worker, worker_log) = worker(&hosts, "w1", "w1", &domain);
 
     let mut cmd = hosts.command("coord", bin_dir().join("vt-coordinator").to_str().unwrap());
     cmd.args(["--ros-args", "-r", "__ns:=/vt", "-p", &format!("cases:=[{:?}]", manifest.display().to_string())])

@@ -14,8 +14,11 @@ mod common;
 mod faults;
 #[path = "common/hosts.rs"]
 mod hosts;
+#[path = "common/workers.rs"]
+mod workers;
 use faults::{assert_same_outputs, bin_dir, case_id, clean_run, quick_params, small_case, wait_exit, Lines};
 use hosts::Hosts;
+use workers::worker;
 
 /// (step as the nodes log it, the node that runs it), in pipeline order.
 const STEPS: [(&str, &str); 5] = [
@@ -27,21 +30,6 @@ const STEPS: [(&str, &str); 5] = [
 ];
 
 /// A worker graph (launch_configs/worker.yaml) on `host` under `name`.
-fn worker(hosts: &Hosts, host: &str, name: &str, domain: &str) -> (Child, Lines) {
-    let mut cmd = hosts.command(host, env!("CARGO_BIN_EXE_valvetrack"));
-    cmd.args(["launch", "launch_configs/worker.yaml", "--namespace", &format!("/vt/{name}")])
-        .args(["--set", &format!("ingest.worker_name={name}"), "--set", "ingest.heartbeat_period_s=0.3"])
-        .env("ROS_DOMAIN_ID", domain)
-        .env("VALVETRACK_NODE_DIR", bin_dir())
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped());
-    let mut child = Hosts::spawn(&mut cmd);
-    let lines = Lines::of(&mut child, name);
-    (child, lines)
-}
-
-/// A coordinator on host "coord" for the one case `manifest`, its files straight into `out`.
 fn coordinator(hosts: &Hosts, manifest: &Path, out: &Path, params: &Path, domain: &str) -> (Child, Lines) {
     let mut cmd = hosts.command("coord", bin_dir().join("vt-coordinator").to_str().unwrap());
     cmd.args(["--ros-args", "-r", "__ns:=/vt", "-p", &format!("cases:=[{:?}]", manifest.display().to_string())])
