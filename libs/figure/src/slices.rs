@@ -115,19 +115,8 @@ fn is_contour(l: &[u16], w: usize, h: usize, x: usize, y: usize) -> bool {
 fn slice_centre(image: &GrayVolume, overlays: &[(&LabelVolume, [u8; 3])]) -> [usize; 3] {
     let g = image.geometry();
     let mid = g.dims.map(|d| (d - 1) / 2);
-    let Some((labels, _)) = overlays.first() else { return mid };
-    let (mut sum, mut n) = ([0f64; 3], 0usize);
-    for (idx, &v) in labels.data().iter().enumerate() {
-        if v != 0 {
-            let ijk = g.ijk(idx);
-            (0..3).for_each(|a| sum[a] += ijk[a] as f64);
-            n += 1;
-        }
-    }
-    if n == 0 {
-        return mid;
-    }
-    [0, 1, 2].map(|a| ((sum[a] / n as f64).round() as usize).min(g.dims[a] - 1))
+    let Some(centroid) = overlays.first().and_then(|(labels, _)| labels.labelled_centroid_ijk()) else { return mid };
+    [0, 1, 2].map(|a| (centroid[a].round() as usize).min(g.dims[a] - 1))
 }
 
 /// One slice: for each pixel (row-major), the linear voxel index it shows.

@@ -124,16 +124,8 @@ pub fn centre_voxel(g: &Geometry, world: &Point3<f64>) -> [usize; 3] {
 /// The world position of the centroid of the non-zero labels (the valve's centre in a
 /// leaflet segmentation); `None` without labels.
 pub fn label_centroid(labels: &LabelVolume) -> Option<Point3<f64>> {
-    let g = labels.geometry();
-    let (mut sum, mut n) = ([0f64; 3], 0usize);
-    for (idx, &v) in labels.data().iter().enumerate() {
-        if v != 0 {
-            let ijk = g.ijk(idx);
-            (0..3).for_each(|a| sum[a] += ijk[a] as f64);
-            n += 1;
-        }
-    }
-    (n > 0).then(|| g.voxel_to_world(&Point3::new(sum[0] / n as f64, sum[1] / n as f64, sum[2] / n as f64)))
+    let [i, j, k] = labels.labelled_centroid_ijk()?;
+    Some(labels.geometry().voxel_to_world(&Point3::new(i, j, k)))
 }
 
 #[cfg(test)]

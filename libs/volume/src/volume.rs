@@ -109,11 +109,41 @@ impl LabelVolume {
         (1..65536).filter(|&l| seen[l]).map(|l| l as u16).collect()
     }
 
+    /// The mean voxel index (i, j, k) of the labelled (non-zero) voxels; None when there are none.
+    pub fn labelled_centroid_ijk(&self) -> Option<[f64; 3]> {
+        let (mut sum, mut n) = ([0f64; 3], 0usize);
+        for (idx, &v) in self.data.iter().enumerate() {
+            if v != 0 {
+                let ijk = self.geometry.ijk(idx);
+                (0..3).for_each(|a| sum[a] += ijk[a] as f64);
+                n += 1;
+            }
+        }
+        (n > 0).then(|| sum.map(|s| s / n as f64))
+    }
+
     /// Binary mask of one label (or of all non-zero labels when `label` is None).
     pub fn mask(&self, label: Option<u16>) -> BinaryVolume {
         self.map(|&v| match label {
             Some(l) => (v == l) as u8,
             None => (v != 0) as u8,
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_labelled_centroid_is_the_mean_index_of_the_labelled_voxels() {
+        let g = Geometry::new([4, 3, 2], [0.5, 1.0, 2.0], [0.0; 3]).unwrap();
+        let mut labels = LabelVolume::filled(g, 0);
+        *labels.get_mut(1, 2, 0) = 3;
+        *labels.get_mut(3, 0, 1) = 1;
+        assert_eq!(labels.labelled_centroid_ijk(), Some([2.0, 1.0, 0.5]));
+        *labels.get_mut(1, 2, 0) = 0;
+        *labels.get_mut(3, 0, 1) = 0;
+        assert_eq!(labels.labelled_centroid_ijk(), None);
     }
 }
