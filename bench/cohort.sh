@@ -4,6 +4,8 @@
 # Table 3 / Table 4 / Fig. 7 outputs. Usage: bench/cohort.sh [small|full] [OUT] [JOBS] [PARAMS.json]
 # (small phantoms: pass bench/small-params.json, 1.5 mm FE edges as in the pipeline tests)
 # Full size takes about 3 minutes per case on the 2-core development machine.
+# VALVETRACK_BIN=path uses that binary instead of building the release one (the dev profile
+# is optimised too, and a release build with Rerun takes ~25 minutes here).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 size=${1:-full}
@@ -11,8 +13,11 @@ out=${2:-out/cohort-$size}
 jobs=${3:-1}
 params=()
 [ -n "${4:-}" ] && params=(--params "$4")
-cargo build --release --bin valvetrack
-bin=${CARGO_TARGET_DIR:-target}/release/valvetrack
+bin=${VALVETRACK_BIN:-}
+if [ -z "$bin" ]; then
+  cargo build --release --bin valvetrack
+  bin=${CARGO_TARGET_DIR:-target}/release/valvetrack
+fi
 cases=()
 for valve in tav bav uav; do
   for age in adult pediatric; do

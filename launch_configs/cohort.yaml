@@ -1,4 +1,4 @@
-# A cohort: a coordinator and one set of worker nodes on this machine. More workers join from other machines
+# A cohort: a coordinator and one set of worker nodes (with a record node) on this machine. More workers join from other machines
 # with worker.yaml on the same ROS_DOMAIN_ID (the network must carry UDP multicast between them). The
 # coordinator gives each worker at most one case at a time, gives a silent worker's case to another one, and
 # ends the graph when every case has a result.
@@ -14,6 +14,8 @@ stop_timeout_s: 10.0
 nodes:
   - name: ingest
     node: ingest
+    # A case's result goes back once its report is in the recording (the record node relays it).
+    remappings: {case/report: record/case_report}
     restart: {policy: on-failure, max_restarts: 3, delay_s: 1.0}
   - name: medial
     node: medial
@@ -26,6 +28,13 @@ nodes:
     restart: {policy: on-failure, max_restarts: 3, delay_s: 1.0}
   - name: strain
     node: strain
+    restart: {policy: on-failure, max_restarts: 3, delay_s: 1.0}
+  - name: record
+    node: record
+    parameters:
+      # One recording per run, beside the case's files (OUT/<case>/recording; a case run again
+      # into the same out dir gets recording-2, …). --set record.path="" records nothing.
+      path: "{out_dir}/recording"
     restart: {policy: on-failure, max_restarts: 3, delay_s: 1.0}
   - name: coordinator
     node: coordinator

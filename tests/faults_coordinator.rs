@@ -6,8 +6,7 @@
 //! worker's result went to the dead coordinator; the files are complete), and runs the third.
 //! Every case ends with exactly one report, and the worker ran each case exactly once.
 
-use std::path::{Path, PathBuf};
-use std::process::{Child, Stdio};
+use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
 mod common;
@@ -17,23 +16,12 @@ mod faults;
 mod hosts;
 #[path = "common/workers.rs"]
 mod workers;
-use faults::{bin_dir, case_id, quick_params, small_case, wait_exit, Lines};
+use faults::{case_id, quick_params, small_case, wait_exit};
 use hosts::Hosts;
-use workers::worker;
+use workers::{coordinator, worker};
 
-fn coordinator(hosts: &Hosts, cases: &[PathBuf], out: &Path, params: &Path, domain: &str, tag: &str) -> (Child, Lines) {
-    let list = cases.iter().map(|c| format!("{:?}", c.display().to_string())).collect::<Vec<_>>().join(", ");
-    let mut cmd = hosts.command("coord", bin_dir().join("vt-coordinator").to_str().unwrap());
-    cmd.args(["--ros-args", "-r", "__ns:=/vt", "-p", &format!("cases:=[{list}]"), "-p", "resume:=true"])
-        .args(["-p", &format!("out:={}", out.display()), "-p", &format!("params:={}", params.display())])
-        .args(["-p", "worker_timeout_s:=3.0", "-p", "wait_for_workers_s:=60.0"])
-        .env("ROS_DOMAIN_ID", domain)
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped());
-    let mut child = Hosts::spawn(&mut cmd);
-    let lines = Lines::of(&mut child, tag);
-    (child, lines)
-}
+/// Both coordinators take finished cases from the out dir.
+const SETTINGS: [&str; 2] = ["resume:=true", "worker_timeout_s:=3.0"];
 
 #[test]
 fn a_restarted_coordinator_finishes_the_cohort_without_running_any_case_twice() {
@@ -48,7 +36,7 @@ fn a_restarted_coordinator_finishes_the_cohort_without_running_any_case_twice() 
 
     let (mut worker, worker_log) = worker(&hosts, "w1", "w1", &domain);
 
-    let (mut first, first_log) = coordinator(&hosts, &cases, &out, &params, &domain, "coordinator 1");
+    let (mut first, first_log) = coordinator(&hosts, &cases, (&out, &params), &domain, &SETTINGS, "coordinator 1");
     let long = Duration::from_secs(180);
     let (a, b, c) = (&ids[0], &ids[1], &ids[2]);
     first_log.wait_for("of the first case done", long, |l| l.contains(&format!("case {a} done on w1")));
@@ -60,7 +48,7 @@ fn a_restarted_coordinator_finishes_the_cohort_without_running_any_case_twice() 
     let _ = first.wait();
     let killed_at = Instant::now();
 
-    let (mut second, second_log) = coordinator(&hosts, &cases, &out, &params, &domain, "coordinator 2");
+    let (mut second, second_log) = coordinator(&hosts, &cases, (&out, &params), &domain, &SETTINGS, "coordinator 2");
     let status = wait_exit(&mut second, Duration::from_secs(240), &second_log);
     let log = second_log.all().join("\n");
     assert!(status.success(), "the restarted coordinator failed:\n{log}");

@@ -5,7 +5,6 @@
 //! instead of sending the case a second time, and with `resume:=true` takes it from its out dir
 //! once complete. The case ends with exactly one result, the files of a clean run.
 
-use std::process::Stdio;
 use std::time::{Duration, Instant};
 
 mod common;
@@ -15,9 +14,11 @@ mod faults;
 mod hosts;
 #[path = "common/workers.rs"]
 mod workers;
-use faults::{assert_same_outputs, bin_dir, case_id, clean_run, quick_params, small_case, wait_exit, Lines};
+use faults::{
+    assert_same_outputs, case_id, clean_run, quick_params, recordings_with_the_report, small_case, wait_exit,
+};
 use hosts::Hosts;
-use workers::worker;
+use workers::{coordinator, worker};
 
 #[test]
 fn a_case_survives_its_worker_s_link_cut_and_restored_with_one_result() {
@@ -34,16 +35,9 @@ fn a_case_survives_its_worker_s_link_cut_and_restored_with_one_result() {
 
     let (mut worker, worker_log) = worker(&hosts, "w1", "w1", &domain);
 
-    let mut cmd = hosts.command("coord", bin_dir().join("vt-coordinator").to_str().unwrap());
-    cmd.args(["--ros-args", "-r", "__ns:=/vt", "-p", &format!("cases:=[{:?}]", manifest.display().to_string())])
-        .args(["-p", &format!("out:={}", out.display()), "-p", &format!("params:={}", params.display())])
-        .args(["-p", "out_per_case:=false", "-p", "resume:=true", "-p", "worker_timeout_s:=2.0"])
-        .args(["-p", "wait_for_workers_s:=60.0"])
-        .env("ROS_DOMAIN_ID", &domain)
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped());
-    let mut coord = Hosts::spawn(&mut cmd);
-    let coord_log = Lines::of(&mut coord, "coordinator");
+    let settings = ["out_per_case:=false", "resume:=true", "worker_timeout_s:=2.0"];
+    let (mut coord, coord_log) =
+        coordinator(&hosts, std::slice::from_ref(&manifest), (&out, &params), &domain, &settings, "coordinator");
 
     let long = Duration::from_secs(180);
     worker_log
@@ -65,6 +59,7 @@ fn a_case_survives_its_worker_s_link_cut_and_restored_with_one_result() {
     let reports = worker_log.matching(|l| l.contains(&format!("case {id} run ")) && l.ends_with(": report"));
     assert_eq!(reports.len(), 1, "the worker made the report once");
     assert_same_outputs(&out, &clean);
+    assert_eq!(recordings_with_the_report(&out).len(), 1, "one whole recording of the case in {}", out.display());
     let _ = worker.kill();
     let _ = worker.wait();
     eprintln!(

@@ -5,8 +5,6 @@
 //! then finish exactly once on a survivor worker host, with the report and every output file
 //! of a clean run (no temporary file left, none missing, the same bytes).
 
-use std::path::Path;
-use std::process::{Child, Stdio};
 use std::time::{Duration, Instant};
 
 mod common;
@@ -16,9 +14,11 @@ mod faults;
 mod hosts;
 #[path = "common/workers.rs"]
 mod workers;
-use faults::{assert_same_outputs, bin_dir, case_id, clean_run, quick_params, small_case, wait_exit, Lines};
+use faults::{
+    assert_same_outputs, case_id, clean_run, quick_params, recordings_with_the_report, small_case, wait_exit,
+};
 use hosts::Hosts;
-use workers::worker;
+use workers::{coordinator, worker};
 
 /// (step as the nodes log it, the node that runs it), in pipeline order.
 const STEPS: [(&str, &str); 5] = [
@@ -28,20 +28,6 @@ const STEPS: [(&str, &str); 5] = [
     ("tracking", "register"),
     ("report", "strain"),
 ];
-
-/// A worker graph (launch_configs/worker.yaml) on `host` under `name`.
-fn coordinator(hosts: &Hosts, manifest: &Path, out: &Path, params: &Path, domain: &str) -> (Child, Lines) {
-    let mut cmd = hosts.command("coord", bin_dir().join("vt-coordinator").to_str().unwrap());
-    cmd.args(["--ros-args", "-r", "__ns:=/vt", "-p", &format!("cases:=[{:?}]", manifest.display().to_string())])
-        .args(["-p", &format!("out:={}", out.display()), "-p", &format!("params:={}", params.display())])
-        .args(["-p", "out_per_case:=false", "-p", "worker_timeout_s:=2.0", "-p", "wait_for_workers_s:=60.0"])
-        .env("ROS_DOMAIN_ID", domain)
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped());
-    let mut child = Hosts::spawn(&mut cmd);
-    let lines = Lines::of(&mut child, "coordinator");
-    (child, lines)
-}
 
 #[test]
 fn a_worker_killed_at_each_step_leaves_the_case_to_another_which_finishes_it_once_as_a_clean_run() {
@@ -61,7 +47,9 @@ fn a_worker_killed_at_each_step_leaves_the_case_to_another_which_finishes_it_onc
         let domain = (20 + 5 * (std::process::id() % 20) + k as u32).to_string();
         let out = tmp.path().join(format!("out_{step}"));
         let (victim_name, survivor_name) = (format!("victim{k}"), format!("survivor{k}"));
-        let (mut coord, coord_log) = coordinator(&hosts, &manifest, &out, &params, &domain);
+        let settings = ["out_per_case:=false", "worker_timeout_s:=2.0"];
+        let (mut coord, coord_log) =
+            coordinator(&hosts, std::slice::from_ref(&manifest), (&out, &params), &domain, &settings, "coordinator");
         let (mut victim, victim_log) = worker(&hosts, "victim", &victim_name, &domain);
         let long = Duration::from_secs(120);
         coord_log
@@ -92,6 +80,7 @@ fn a_worker_killed_at_each_step_leaves_the_case_to_another_which_finishes_it_onc
             assert_eq!(ran.len(), 1, "round {step}: the survivor ran {s} {} times", ran.len());
         }
         assert_same_outputs(&out, &clean);
+        assert_eq!(recordings_with_the_report(&out).len(), 1, "one whole recording of the case in {}", out.display());
         hosts.kill_all("survivor");
         let _ = survivor.wait();
         eprintln!(

@@ -2,30 +2,24 @@
 //! namespace of its own joined by veth links (no shared loopback; DDS discovery by
 //! multicast over the virtual Ethernet). Four small cases; one worker is killed with
 //! SIGKILL (every process on its host) in the middle of a case. Every case must still be
-//! finished, exactly once, by the surviving worker.
+//! finished, exactly once, by the surviving worker, and recorded beside its files.
 
 use std::fs;
 use std::io::{BufRead, BufReader};
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::process::{Child, Stdio};
 use std::sync::mpsc;
 use std::time::{Duration, Instant};
 
 mod common;
+#[path = "common/faults.rs"]
+#[allow(dead_code)] // shared with the fault tests; this one uses a part
+mod faults;
 #[path = "common/hosts.rs"]
 mod hosts;
-use common::{valvetrack, QUICK};
+use common::valvetrack;
+use faults::{bin_dir, case_id, quick_params, recordings_with_the_report, small_case};
 use hosts::Hosts;
-
-fn bin_dir() -> PathBuf {
-    Path::new(env!("CARGO_BIN_EXE_valvetrack")).parent().unwrap().to_path_buf()
-}
-
-fn small_case(dir: &Path, seed: u32) -> PathBuf {
-    let out = valvetrack(&[&"phantom", &"--size", &"small", &"--seed", &seed.to_string(), &"--out", &dir]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    dir.join("case.yaml")
-}
 
 /// Collects a child's stderr lines (node logs go there) on a thread.
 fn lines_of(child: &mut Child, tag: &'static str) -> mpsc::Receiver<String> {
@@ -46,8 +40,7 @@ fn lines_of(child: &mut Child, tag: &'static str) -> mpsc::Receiver<String> {
 fn a_cohort_on_three_hosts_finishes_every_case_once_when_a_worker_is_killed() {
     let tmp = tempfile::tempdir().unwrap();
     let cases: Vec<PathBuf> = (0..4).map(|k| small_case(&tmp.path().join(format!("case{k}")), 21 + k)).collect();
-    let params = tmp.path().join("quick.json");
-    fs::write(&params, QUICK).unwrap();
+    let params = quick_params(tmp.path());
     let out = tmp.path().join("out");
     let hosts = Hosts::new(&["coord", "w1", "w2"]);
     let domain = (100 + std::process::id() % 100).to_string();
@@ -130,14 +123,26 @@ fn a_cohort_on_three_hosts_finishes_every_case_once_when_a_worker_is_killed() {
         assert_eq!(report["case_id"], id.as_str());
         assert!(report.get("errors").is_none(), "{id}: {}", report["errors"]);
     }
+    // Each case is recorded beside its files by the worker that ran it (worker.yaml's record
+    // node): exactly one recording of a case holds its report, made on the worker that finished
+    // it. The killed worker's partial recording of its case is left as it was, and the re-run
+    // went into recording-2; that one audits clean.
+    for case in &cases {
+        let id = case_id(case);
+        let whole = recordings_with_the_report(&out.join(&id));
+        assert_eq!(whole.len(), 1, "{id}: one recording holds the report: {whole:?}");
+        let rec = vt_record::Recording::open(&whole[0]).unwrap();
+        assert_eq!(rec.info().unwrap().case_ids, [id.clone()]);
+        if id == killed_case {
+            let worker = format!("/vt/{survivor}/");
+            assert!(rec.messages().all(|m| m.unwrap().topic.starts_with(&worker)), "{id}: recorded by {survivor}");
+            let audit = valvetrack(&[&"audit", &whole[0]]);
+            let said = format!("{}{}", String::from_utf8_lossy(&audit.stdout), String::from_utf8_lossy(&audit.stderr));
+            assert!(audit.status.success(), "{said}");
+        }
+    }
     // And the cohort tables cover the four cases.
     let cohort: serde_json::Value =
         serde_json::from_str(&fs::read_to_string(out.join("cohort.json")).unwrap()).unwrap();
     assert_eq!(cohort["cases"].as_array().unwrap().len(), 4);
-}
-
-fn case_id(manifest: &Path) -> String {
-    let text = fs::read_to_string(manifest).unwrap();
-    let line = text.lines().find(|l| l.starts_with("case_id:")).unwrap();
-    line.trim_start_matches("case_id:").trim().trim_matches('"').to_string()
 }

@@ -156,10 +156,39 @@ pub fn timeless(rel: &Path, bytes: &[u8]) -> Vec<u8> {
     }
 }
 
+/// Whether a path under an out dir is in a recording (`recording/`, `recording-2/`, …: the
+/// worker graphs record each case beside its files).
+fn in_a_recording(rel: &Path) -> bool {
+    rel.components().next().and_then(|c| c.as_os_str().to_str()).is_some_and(|c| c.starts_with("recording"))
+}
+
+/// The recordings in a case's out dir that hold its case/report: exactly one when a worker
+/// graph ran the case to its end (a lost worker's partial recording holds none).
+pub fn recordings_with_the_report(out: &Path) -> Vec<PathBuf> {
+    let Ok(entries) = fs::read_dir(out) else { return Vec::new() };
+    let mut dirs: Vec<PathBuf> = entries
+        .map_while(Result::ok)
+        .map(|e| e.path())
+        .filter(|p| p.is_dir() && in_a_recording(p.strip_prefix(out).unwrap()))
+        .filter(|p| {
+            let rec = vt_record::Recording::open(p).unwrap();
+            rec.messages().any(|m| m.unwrap().topic.ends_with("/case/report"))
+        })
+        .collect();
+    dirs.sort();
+    dirs
+}
+
 /// `got` holds exactly the files of the clean run `clean` (no temporary file, none
 /// missing), each with the clean run's bytes (report.json / report.md: all but timings).
+/// Recordings are left out: their log times are the run's.
 pub fn assert_same_outputs(got: &Path, clean: &Path) {
-    let (got_files, clean_files) = (files(got), files(clean));
+    let outputs = |dir: &Path| {
+        let mut all = files(dir);
+        all.retain(|rel, _| !in_a_recording(rel));
+        all
+    };
+    let (got_files, clean_files) = (outputs(got), outputs(clean));
     assert!(clean_files.len() > 20, "{:?}", clean_files.keys());
     let names = |m: &BTreeMap<PathBuf, Vec<u8>>| m.keys().cloned().collect::<Vec<_>>();
     assert_eq!(names(&got_files), names(&clean_files), "{} holds other files than the clean run", got.display());

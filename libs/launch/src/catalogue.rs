@@ -93,10 +93,19 @@ static COORDINATOR_PARAMS: &[ParamSpec] = &[
 ];
 
 static RECORD_PARAMS: &[ParamSpec] = &[
-    spec("path", DefaultValue::Str(""), "the recording directory to write (new or empty); empty = relay reports only"),
+    spec(
+        "path",
+        DefaultValue::Str(""),
+        "the recording directory (new or empty); with {out_dir} or {case_id} one per run; empty = relay reports only",
+    ),
     spec("topics", DefaultValue::StrList(&[]), "topics to record; empty = every valvetrack topic"),
     spec("no_images", DefaultValue::Bool(false), "leave volume messages out of the recording"),
     spec("drain_timeout_s", DefaultValue::Double(3.0), "on stop, how long to wait for the report of a run under way"),
+    spec(
+        "close_after_s",
+        DefaultValue::Double(5.0),
+        "per run: how long after its report a run's recording is closed (s)",
+    ),
 ];
 
 static INSPECT_PARAMS: &[ParamSpec] = &[

@@ -36,26 +36,32 @@ fn every_shipped_launch_file_validates() {
 fn the_three_roles_have_the_documented_nodes_and_domains() {
     let load = |name: &str| LaunchFile::load(&configs_dir().join(format!("{name}.yaml"))).unwrap();
     let single = load("single_case");
-    let mut expected = WORKER_KINDS.to_vec();
-    expected.push(NodeKind::Coordinator);
-    // The single case also records (its record node gates the report: ingest listens to its relay).
+    // Every role records (its record node gates the report: ingest listens to its relay).
     let mut recorded = WORKER_KINDS.to_vec();
-    recorded.extend([NodeKind::Record, NodeKind::Coordinator]);
-    assert_eq!(kinds(&single), recorded);
-    let ingest = single.node("ingest").unwrap();
-    assert_eq!(ingest.args.remappings(), [("case/report".to_string(), "record/case_report".to_string())]);
+    recorded.push(NodeKind::Record);
+    let mut coordinated = recorded.clone();
+    coordinated.push(NodeKind::Coordinator);
+    let gated = [("case/report".to_string(), "record/case_report".to_string())];
+    assert_eq!(kinds(&single), coordinated);
+    assert_eq!(single.node("ingest").unwrap().args.remappings(), gated);
+    assert_eq!(single.node("record").unwrap().args.get_str("path"), "", "`valvetrack run` sets it");
     assert_eq!(single.domain_id, DomainSpec::Auto);
     assert!(single.localhost_only);
     let stoppers: Vec<_> = single.nodes.iter().filter(|n| n.stops_graph).map(|n| n.name()).collect();
     assert_eq!(stoppers, ["coordinator"]);
 
+    // A cohort's and a worker's record node: one recording per case, beside its files.
     let cohort = load("cohort");
-    assert_eq!(kinds(&cohort), expected);
+    assert_eq!(kinds(&cohort), coordinated);
+    assert_eq!(cohort.node("ingest").unwrap().args.remappings(), gated);
+    assert_eq!(cohort.node("record").unwrap().args.get_str("path"), "{out_dir}/recording");
     assert_eq!(cohort.node("coordinator").unwrap().args.get_int("max_cases_per_worker"), 1);
     assert!(cohort.node("coordinator").unwrap().stops_graph);
 
     let worker = load("worker");
-    assert_eq!(kinds(&worker), WORKER_KINDS.to_vec());
+    assert_eq!(kinds(&worker), recorded);
+    assert_eq!(worker.node("ingest").unwrap().args.remappings(), gated);
+    assert_eq!(worker.node("record").unwrap().args.get_str("path"), "{out_dir}/recording");
     assert_eq!(worker.domain_id, DomainSpec::Env);
     assert!(!worker.localhost_only);
     assert_eq!(worker.namespace, "/vt/worker");

@@ -61,7 +61,8 @@ fn no_arguments_gives_the_kind_name_the_root_namespace_and_every_default() {
     assert_eq!(parsed.params().count(), 7);
     assert_eq!(NodeArgs::parse(NodeKind::Medial, Vec::new()).unwrap().params().count(), 4);
     assert_eq!(NodeArgs::parse(NodeKind::Coordinator, Vec::new()).unwrap().params().count(), 15);
-    assert_eq!(NodeArgs::parse(NodeKind::Record, Vec::new()).unwrap().params().count(), 8);
+    // 4 transport + path, topics, no_images, drain_timeout_s, close_after_s.
+    assert_eq!(NodeArgs::parse(NodeKind::Record, Vec::new()).unwrap().params().count(), 9);
 }
 
 #[test]

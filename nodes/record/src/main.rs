@@ -1,6 +1,7 @@
 //! The record node: every case topic of its namespace (vt-audit's map, or the `topics`
-//! selection; `no_images` leaves the volumes out) into a rosbag2 MCAP recording at `path`,
-//! under the same topic names, types, schemas and QoS texts as the in-process recording.
+//! selection; `no_images` leaves the volumes out) into a rosbag2 MCAP recording at `path`
+//! (or, with `{out_dir}` / `{case_id}` in it, one recording per run: recordings.rs), under the
+//! same topic names, types, schemas and QoS texts as the in-process recording.
 //! Large topics come through `LargeSubscription` and are recorded under their base name.
 //!
 //! Bytes: a message is recorded as `vt_msgs::encode` of the decoded message. For a chunked
@@ -19,22 +20,24 @@
 //! completed chunk (vt-record).
 
 mod recorder;
+mod recordings;
 mod selection;
 
 use std::collections::BTreeSet;
-use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
 use tokio::sync::mpsc::{unbounded_channel, UnboundedReceiver, UnboundedSender};
 use vt_audit::RecordedTopic;
 use vt_launch::NodeKind;
-use vt_msgs::{CaseInfo, CaseReport, DirectRegistration, FeClosure, Marker, MedialModel, RosMessage, StrainResult};
-use vt_msgs::{TrackingResult, TriangleMesh, Volume};
+use vt_msgs::{CaseInfo, CaseMessage, CaseReport, DirectRegistration, FeClosure, Marker, MedialModel, RosMessage};
+use vt_msgs::{StrainResult, TrackingResult, TriangleMesh, Volume};
 use vt_nodes::node_main;
 use vt_ros::{topics, Logger, NodeRuntime, RosError, TopicPublisher, TopicSpec};
 
-use recorder::{Item, Recorder};
+use recorder::{Destination, Item};
+use recordings::{Owner, Recordings};
+use vt_record::RecordingSummary;
 
 /// How long a receive waits before it looks whether the node is ending.
 const POLL: Duration = Duration::from_secs(1);
@@ -48,8 +51,7 @@ fn main() -> ExitCode {
 /// A message as received: the item to record, and what the node needs of it.
 struct Received {
     item: Item,
-    /// The run of a case/info or case/report.
-    run_id: Option<String>,
+    owner: Owner,
     /// A case/report, to relay once recorded.
     report: Option<CaseReport>,
     /// For a chunked topic: whether the re-encoded bytes hash to what the sender announced.
@@ -60,37 +62,51 @@ fn now_ns() -> u64 {
     SystemTime::now().duration_since(UNIX_EPOCH).map_or(0, |d| d.as_nanos() as u64)
 }
 
-/// What the node needs of a message type beyond CDR: the run of case/info and case/report.
+/// What the node needs of a message type beyond CDR: its case and run, and the report itself.
 trait Recordable: RosMessage + Send + Sync + 'static {
-    fn run_and_report(&self) -> (Option<String>, Option<CaseReport>) {
-        (None, None)
+    fn owner(&self) -> Owner;
+    fn report(&self) -> Option<CaseReport> {
+        None
     }
 }
 
-impl Recordable for CaseInfo {
-    fn run_and_report(&self) -> (Option<String>, Option<CaseReport>) {
-        (Some(self.header.run_id.clone()), None)
-    }
+fn owner_of(message: &impl CaseMessage) -> Owner {
+    let h = message.case_header();
+    Owner { case_id: h.case_id.clone(), run_id: Some(h.run_id.clone()), made_ns: h.header.stamp.as_nanos() }
 }
 
 impl Recordable for CaseReport {
-    fn run_and_report(&self) -> (Option<String>, Option<CaseReport>) {
-        (Some(self.header.run_id.clone()), Some(self.clone()))
+    fn owner(&self) -> Owner {
+        owner_of(self)
+    }
+    fn report(&self) -> Option<CaseReport> {
+        Some(self.clone())
     }
 }
 
-macro_rules! plain_recordable {
-    ($($t:ty),*) => { $(impl Recordable for $t {})* };
+/// The strain marker names its case in `ns` (vt-graph marker.rs) and no run.
+impl Recordable for Marker {
+    fn owner(&self) -> Owner {
+        Owner { case_id: self.ns.clone(), run_id: None, made_ns: self.header.stamp.as_nanos() }
+    }
 }
-plain_recordable!(
+
+macro_rules! case_recordable {
+    ($($t:ty),*) => { $(impl Recordable for $t {
+        fn owner(&self) -> Owner {
+            owner_of(self)
+        }
+    })* };
+}
+case_recordable!(
+    CaseInfo,
     Volume,
     TriangleMesh,
     DirectRegistration,
     MedialModel,
     FeClosure,
     TrackingResult,
-    StrainResult,
-    Marker
+    StrainResult
 );
 
 fn received<T: Recordable>(
@@ -101,10 +117,9 @@ fn received<T: Recordable>(
 ) -> Option<Received> {
     let cdr = vt_msgs::encode(message).ok()?;
     let wire_checked = sha256.map(|h| vt_msgs::sha256_hex(&cdr) == h);
-    let (run_id, report) = message.run_and_report();
     let at = now_ns();
     let item = Item { topic, name: name.to_string(), log_time_ns: at, publish_time_ns: at, cdr };
-    Some(Received { item, run_id, report, wire_checked })
+    Some(Received { item, owner: message.owner(), report: message.report(), wire_checked })
 }
 
 /// Subscribes to one recorded topic and forwards what arrives until the inbox closes.
@@ -153,7 +168,7 @@ fn subscribe<T: Recordable>(
 
 /// The node's state while it runs.
 struct Node {
-    recorder: Option<Recorder>,
+    recordings: Option<Recordings>,
     relay: TopicPublisher<CaseReport>,
     log: Logger,
     /// Runs seen by their case/info, and those whose case/report is recorded.
@@ -172,24 +187,19 @@ impl Node {
             self.log.error(&format!("{}: the re-encoded message does not hash to the sender's bytes", r.item.name));
         }
         let selected = self.recording.contains(&r.item.topic);
-        if let (Some(recorder), true, None) = (self.recorder.as_mut(), selected, &self.write_error) {
+        let is_info = r.item.topic.type_name == CaseInfo::TYPE_NAME;
+        if let (Some(recordings), true, None) = (self.recordings.as_mut(), selected, &self.write_error) {
             let is_report = r.report.is_some();
-            let written = tokio::task::block_in_place(|| {
-                recorder.write(r.item)?;
-                if is_report {
-                    recorder.commit()?;
-                }
-                anyhow::Ok(())
-            });
-            if let Err(e) = written {
-                self.log.error(&format!("recording: {e:#}"));
-                self.write_error = Some(format!("{e:#}"));
+            match tokio::task::block_in_place(|| recordings.write(r.item, &r.owner, is_report, Instant::now())) {
+                Ok(None) => {}
+                Ok(Some(not_recorded)) => self.log.warn(&not_recorded),
+                Err(e) => self.fail(e),
             }
         }
-        if let Some(run) = r.run_id {
+        if let Some(run) = r.owner.run_id {
             if r.report.is_some() {
                 self.reported.insert(run);
-            } else {
+            } else if is_info {
                 self.started.insert(run);
             }
         }
@@ -197,6 +207,20 @@ impl Node {
             if let Err(e) = self.relay.publish(report).await {
                 self.log.error(&format!("cannot relay the case report: {e}"));
             }
+        }
+    }
+
+    fn fail(&mut self, e: anyhow::Error) {
+        self.log.error(&format!("recording: {e:#}"));
+        self.write_error = Some(format!("{e:#}"));
+    }
+
+    /// Closes the per-run recordings that are due.
+    fn close_due(&mut self) {
+        let Some(recordings) = self.recordings.as_mut() else { return };
+        match tokio::task::block_in_place(|| recordings.close_due(Instant::now())) {
+            Ok(closed) => closed.iter().for_each(|s| log_summary(&self.log, s)),
+            Err(e) => self.fail(e),
         }
     }
 
@@ -213,12 +237,13 @@ async fn run(mut rt: NodeRuntime) -> anyhow::Result<()> {
     let recording = selection::select(args.get_list("topics"), &namespace, args.get_bool("no_images"))
         .map_err(anyhow::Error::msg)?;
     let log = rt.logger().clone();
-    let recorder = match path.as_str() {
-        "" => {
+    let close_after = Duration::from_secs_f64(args.get_f64("close_after_s").max(0.0));
+    let recordings = match Destination::parse(&path) {
+        None => {
             log.warn("no `path`: relaying case reports only, recording nothing");
             None
         }
-        p => Some(Recorder::new(&PathBuf::from(p), now_ns(), !args.get_bool("no_images"))?),
+        Some(d) => Some(Recordings::new(d, now_ns(), !args.get_bool("no_images"), close_after)?),
     };
     let (tx, mut inbox) = unbounded_channel();
     let mut subscribed = Vec::new();
@@ -246,7 +271,7 @@ async fn run(mut rt: NodeRuntime) -> anyhow::Result<()> {
     log.info(&format!("recording {} into {}", subscribed.join(", "), if path.is_empty() { "nothing" } else { &path }));
     let relay = rt.publisher::<CaseReport>(&topics::RECORDED_REPORT)?;
     let mut node = Node {
-        recorder,
+        recordings,
         relay,
         log: log.clone(),
         started: BTreeSet::new(),
@@ -256,9 +281,11 @@ async fn run(mut rt: NodeRuntime) -> anyhow::Result<()> {
         write_error: None,
     };
     let stop = rt.shutdown().clone();
+    let mut tick = tokio::time::interval(POLL);
     loop {
         tokio::select! {
             _ = stop.wait() => break,
+            _ = tick.tick() => node.close_due(),
             r = inbox.recv() => match r {
                 Some(r) => node.take(r).await,
                 None => break,
@@ -292,15 +319,22 @@ async fn drain_inbox(node: &mut Node, inbox: &mut UnboundedReceiver<Received>, l
     }
 }
 
+fn log_summary(log: &Logger, summary: &RecordingSummary) {
+    log.info(&format!(
+        "recorded {} messages ({} bytes) into {}",
+        summary.message_count,
+        summary.file_bytes,
+        summary.dir.display()
+    ));
+}
+
 fn finish(node: Node) -> anyhow::Result<()> {
-    if let Some(recorder) = node.recorder {
-        let summary = recorder.finish()?;
-        node.log.info(&format!(
-            "recorded {} messages ({} bytes) into {}",
-            summary.message_count,
-            summary.file_bytes,
-            summary.dir.display()
-        ));
+    if let Some(recordings) = node.recordings {
+        let finished = recordings.finish()?;
+        finished.summaries.iter().for_each(|s| log_summary(&node.log, s));
+        for (run, messages) in finished.dropped {
+            node.log.warn(&format!("run {run}: {messages} messages without its case/info: no directory, not recorded"));
+        }
     }
     if let Some(e) = node.write_error {
         anyhow::bail!("the recording is incomplete: {e}");
