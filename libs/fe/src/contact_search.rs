@@ -5,8 +5,14 @@
 //! triangle's bounding sphere before the exact point–triangle distance is computed, and the
 //! exclusion rules (the vertex's own neighbourhood) are precomputed once per model from the
 //! reference configuration as a sorted list per vertex.
+//!
+//! A Newton iteration searches many times at nearly the same positions (contact terms at
+//! every line-search trial, the step limiter, the end-of-step check), so searches go through
+//! Verlet lists ([`VerletLists`]): the pairs within a padded radius of the last positions,
+//! valid while no vertex has moved more than half the padding.
 
 use std::collections::HashMap;
+use std::sync::Mutex;
 
 use nalgebra::Vector3;
 use rayon::prelude::*;
@@ -26,6 +32,7 @@ pub(crate) struct ContactGeometry {
     /// Excluded triangles of vertex v: `excluded[excluded_start[v]..excluded_start[v + 1]]`, sorted.
     excluded_start: Vec<usize>,
     excluded: Vec<u32>,
+    verlet: VerletLists,
 }
 
 /// Uniform hash grid of triangles' boxes inflated by a radius, with each triangle's bounding
@@ -143,7 +150,15 @@ impl ContactGeometry {
             excluded_start.push(excluded_start.last().copied().unwrap_or(0) + list.len());
         }
         let excluded = lists.concat();
-        ContactGeometry { triangles, leaflet, vertex_area, vertex_leaflet, excluded_start, excluded }
+        ContactGeometry {
+            triangles,
+            leaflet,
+            vertex_area,
+            vertex_leaflet,
+            excluded_start,
+            excluded,
+            verlet: VerletLists::default(),
+        }
     }
 
     /// Whether vertex v and triangle t may be in contact at all.
@@ -153,29 +168,151 @@ impl ContactGeometry {
 }
 
 /// All admissible vertex–triangle pairs with current distance below `radius`, in (vertex,
-/// triangle) order, with their distance. Parallel over vertices, deterministic.
+/// triangle) order, with their distance. Parallel over vertices, deterministic; the same
+/// pairs and distances (bit for bit) whether they come from a Verlet list or a fresh search.
 pub(crate) fn close_pairs(geometry: &ContactGeometry, x: &[Vector3<f64>], radius: f64) -> Vec<(usize, usize, f64)> {
     if !x.iter().all(|p| p.iter().all(|c| c.is_finite())) {
         // Non-finite iterates are rejected by the element terms; no pair can be located.
         return Vec::new();
     }
+    geometry.verlet.pairs_within(geometry, x, radius)
+}
+
+/// Admissible pairs closer than `radius` at x from the hash grid, grouped by vertex (CSR:
+/// the pairs of vertex v are `pairs[start[v]..start[v + 1]]`, sorted by triangle).
+fn search(geometry: &ContactGeometry, x: &[Vector3<f64>], radius: f64) -> VerletList {
     let hash = TriangleHash::new(x, &geometry.triangles, radius);
-    let per_vertex: Vec<Vec<(usize, usize, f64)>> = (0..x.len())
+    let per_vertex: Vec<Vec<(u32, f64)>> = (0..x.len())
         .into_par_iter()
         .map(|v| {
-            let mut found: Vec<(usize, usize, f64)> = hash
+            let mut found: Vec<(u32, f64)> = hash
                 .candidates(&x[v], radius)
                 .filter(|&t| geometry.admissible(v, t))
                 .filter_map(|t| {
                     let (_, d) = closest_region(&x[v], &geometry.triangles[t].map(|i| x[i]));
-                    (d < radius).then_some((v, t, d))
+                    (d < radius).then_some((t as u32, d))
                 })
                 .collect();
-            found.sort_by_key(|p| p.1);
+            found.sort_by_key(|p| p.0);
             found
         })
         .collect();
-    per_vertex.into_iter().flatten().collect()
+    let mut start = Vec::with_capacity(x.len() + 1);
+    start.push(0);
+    for found in &per_vertex {
+        start.push(start.last().copied().unwrap_or(0) + found.len());
+    }
+    VerletList { last_use: 0, positions: x.to_vec(), radius, start, pairs: per_vertex.concat() }
+}
+
+/// The admissible pairs within `radius` of `positions` (a search result kept for reuse).
+struct VerletList {
+    /// When the list was last used (the lists' clock: the least recently used one goes).
+    last_use: u64,
+    positions: Vec<Vector3<f64>>,
+    radius: f64,
+    start: Vec<usize>,
+    pairs: Vec<(u32, f64)>,
+}
+
+impl VerletList {
+    /// Whether every pair closer than `radius` at x is in this list: a vertex–triangle
+    /// distance changes by at most the vertex's motion plus the largest motion of the
+    /// triangle's corners, so pairs closer than r at x were closer than r + 2 max|x − x₀|
+    /// at x₀. Lists more than twice as wide as needed are not used (too many candidates).
+    fn covers(&self, x: &[Vector3<f64>], radius: f64) -> bool {
+        if x.len() != self.positions.len() || self.radius > 2.0 * radius {
+            return false;
+        }
+        let moved = x.iter().zip(&self.positions).fold(0.0f64, |m, (a, b)| m.max((a - b).norm()));
+        // The margin keeps round-off in the distances on the safe side.
+        radius + 2.0 * moved * (1.0 + 1e-9) + 1e-12 < self.radius
+    }
+
+    /// The pairs closer than `radius` at x (exact distances at x), in (vertex, triangle) order.
+    fn within(&self, geometry: &ContactGeometry, x: &[Vector3<f64>], radius: f64) -> Vec<(usize, usize, f64)> {
+        let unchanged = x == self.positions.as_slice();
+        let per_vertex: Vec<Vec<(usize, usize, f64)>> = (0..x.len())
+            .into_par_iter()
+            .map(|v| {
+                self.pairs[self.start[v]..self.start[v + 1]]
+                    .iter()
+                    .filter_map(|&(t, d0)| {
+                        let t = t as usize;
+                        let d =
+                            if unchanged { d0 } else { closest_region(&x[v], &geometry.triangles[t].map(|i| x[i])).1 };
+                        (d < radius).then_some((v, t, d))
+                    })
+                    .collect()
+            })
+            .collect();
+        per_vertex.concat()
+    }
+}
+
+/// Recent search results of one contact geometry. Two lists, since the searches come in two
+/// sizes (contact terms and the end-of-step check near the activation distance; the step
+/// limiter up to twice that); a search no list covers replaces the least recently used one.
+/// The lists only save time: [`close_pairs`] returns the same bits with or without them.
+#[derive(Default)]
+struct VerletLists {
+    /// The clock (counts uses) and the lists.
+    lists: Mutex<(u64, [Option<VerletList>; 2])>,
+    /// Searches the lists could not answer (for the tests: the lists must be used).
+    #[cfg(test)]
+    searches: std::sync::atomic::AtomicUsize,
+}
+
+impl VerletLists {
+    /// The padding of a new list: half the radius asked for.
+    const PADDING: f64 = 0.5;
+
+    fn pairs_within(&self, geometry: &ContactGeometry, x: &[Vector3<f64>], radius: f64) -> Vec<(usize, usize, f64)> {
+        let list = self.take_covering(x, radius).unwrap_or_else(|| {
+            #[cfg(test)]
+            self.searches.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+            search(geometry, x, radius * (1.0 + Self::PADDING))
+        });
+        let pairs = list.within(geometry, x, radius);
+        self.put_back(list);
+        pairs
+    }
+
+    /// Takes out a list that covers the query. The lock is held only to take and to put
+    /// back, never during a search (which runs on the rayon pool: a caller blocked on the
+    /// lock inside the pool could otherwise hold up the search it waits for).
+    fn take_covering(&self, x: &[Vector3<f64>], radius: f64) -> Option<VerletList> {
+        // A poisoned lock (a panic elsewhere) only loses the reuse.
+        let mut guard = self.lists.lock().ok()?;
+        let (clock, lists) = &mut *guard;
+        *clock += 1;
+        let mut list = lists.iter_mut().find(|l| l.as_ref().is_some_and(|l| l.covers(x, radius)))?.take()?;
+        list.last_use = *clock;
+        Some(list)
+    }
+
+    /// Keeps `list` in an empty slot, or in place of the least recently used one.
+    fn put_back(&self, mut list: VerletList) {
+        let Ok(mut guard) = self.lists.lock() else { return };
+        let (clock, lists) = &mut *guard;
+        list.last_use = list.last_use.max(*clock);
+        if let Some(slot) = lists.iter_mut().min_by_key(|l| l.as_ref().map_or(0, |l| l.last_use)) {
+            *slot = Some(list);
+        }
+    }
+}
+
+impl Clone for VerletLists {
+    /// A clone starts without lists (they are a cache of the original's searches).
+    fn clone(&self) -> Self {
+        VerletLists::default()
+    }
+}
+
+impl std::fmt::Debug for VerletLists {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("VerletLists")
+    }
 }
 
 /// Largest step factor α ∈ (0, 1] such that moving x by α·step shrinks no admissible
@@ -205,4 +342,48 @@ pub(crate) fn step_limit(
             alpha
         }
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use vt_phantom::{Age, Phantom, PhantomSpec, ValveType};
+
+    /// Along the phantom's opening-to-closing path, in small moves (lists reused) and jumps
+    /// (lists replaced), at the two radii the solver uses, the pairs from the Verlet lists are
+    /// those of a fresh search, bit for bit.
+    #[test]
+    fn verlet_lists_give_the_pairs_of_a_fresh_search() {
+        let spec = PhantomSpec { radial_intervals: 8, ..PhantomSpec::new(ValveType::Tav, Age::Adult) };
+        let phantom = Phantom::build(&spec).unwrap();
+        let (open, closed) = (&phantom.open_valve_mesh.vertices, &phantom.closed_valve_mesh.vertices);
+        let reference: Vec<Vector3<f64>> = open.iter().map(|p| p.coords).collect();
+        let settings = ContactSettings::for_thickness(phantom.thickness_mm);
+        let geometry = ContactGeometry::new(
+            &reference,
+            phantom.open_valve_mesh.triangles.iter().map(|t| t.map(|v| v as usize)).collect(),
+            phantom.open_valve_mesh.leaflet.clone(),
+            &settings,
+        );
+        let mut fractions: Vec<f64> = (0..=40).map(|k| 0.6 + 0.01 * k as f64).collect();
+        fractions.extend([0.2, 0.95, 0.951, 1.0]);
+        let mut pairs_seen = 0;
+        for s in fractions {
+            let x: Vec<Vector3<f64>> =
+                open.iter().zip(closed).map(|(a, b)| a.coords * (1.0 - s) + b.coords * s).collect();
+            for radius in [settings.activation(), 2.0 * settings.activation()] {
+                let cached = close_pairs(&geometry, &x, radius);
+                let fresh = search(&geometry, &x, radius).within(&geometry, &x, radius);
+                assert_eq!(cached.len(), fresh.len(), "s = {s}, radius {radius}");
+                for (a, b) in cached.iter().zip(&fresh) {
+                    assert_eq!((a.0, a.1, a.2.to_bits()), (b.0, b.1, b.2.to_bits()), "s = {s}, radius {radius}");
+                }
+                pairs_seen += cached.len();
+            }
+        }
+        let searches = geometry.verlet.searches.load(std::sync::atomic::Ordering::Relaxed);
+        assert!(pairs_seen > 1000, "the closing leaflets come into contact ({pairs_seen} pairs)");
+        assert!(searches < 45, "{searches} searches for 90 queries: the lists are reused");
+        assert!(searches > 4, "{searches} searches: the lists are replaced when the leaflets move far");
+    }
 }

@@ -5,9 +5,15 @@
 //! contributions are scattered sequentially in face order into precomputed positions of
 //! the CSC value array, so the assembled bits do not depend on the thread count.
 
+use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::perm::PermRef;
+use faer::sparse::linalg::cholesky::{
+    factorize_symbolic_cholesky, CholeskySymbolicParams, IntranodeLbltRef, SymbolicCholesky, SymmetricOrdering,
+};
 use faer::sparse::linalg::solvers::{Llt, Lu, SymbolicLlt, SymbolicLu};
+use faer::sparse::linalg::SupernodalThreshold;
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMat};
-use faer::Side;
+use faer::{Conj, Side};
 use std::collections::BTreeSet;
 
 use nalgebra::{SMatrix, Vector3};
@@ -22,7 +28,19 @@ const NONE: u32 = u32::MAX;
 /// A numeric factor of the tangent.
 enum Factor {
     Llt(Llt<usize, f64>),
+    Lblt(Box<LbltFactor>),
     Lu(Box<Lu<usize, f64>>),
+}
+
+/// The numeric part of a supernodal Bunch–Kaufman LBLᵀ factor, with the tangent it factors:
+/// the pivoting stays within supernodes (a small pivot cannot be delayed to a later one), so
+/// every solve is checked against the tangent (see [`System::solve_lblt`]).
+struct LbltFactor {
+    l: Vec<f64>,
+    subdiag: Vec<f64>,
+    forward: Vec<usize>,
+    inverse: Vec<usize>,
+    tangent: Vec<f64>,
 }
 
 /// Free/fixed DOF numbering and the sparse pattern of the reduced tangent (both triangles).
@@ -35,6 +53,8 @@ pub(crate) struct System {
     positions: Vec<[u32; 324]>,
     llt: Option<SymbolicLlt<usize>>,
     lu: Option<SymbolicLu<usize>>,
+    /// Supernodal symbolic factor for LBLᵀ.
+    cholesky: Option<SymbolicCholesky<usize>>,
     /// The last numeric factor (kept for modified-Newton iterations).
     factor: Option<Factor>,
     /// Wall time spent in factorisations and solves [s] (reported, never used in a result).
@@ -89,6 +109,7 @@ impl System {
             positions,
             llt: None,
             lu: None,
+            cholesky: None,
             factor: None,
             tangents: Vec::new(),
             solve_seconds: 0.0,
@@ -123,6 +144,7 @@ impl System {
             self.positions = positions;
             self.llt = None;
             self.lu = None;
+            self.cholesky = None;
         }
     }
 
@@ -191,8 +213,9 @@ impl System {
         Assembled { energy, residual, magnitude, values }
     }
 
-    /// Solves K d = rhs (in place) with sparse Cholesky, falling back to LU when K is not
-    /// positive definite (buckled or compressed states, pressure load stiffness).
+    /// Solves K d = rhs (in place) with sparse Cholesky, falling back to a symmetric
+    /// indefinite factor (LBLᵀ, or LU) when K is not positive definite (buckled or
+    /// compressed states, pressure load stiffness).
     pub fn solve(&mut self, values: &[f64], rhs: &mut [f64]) -> Result<(), FeError> {
         self.factorize(values)?;
         self.solve_factored(rhs)
@@ -242,6 +265,14 @@ impl System {
                 }
             }
         }
+        // Symmetric indefinite: Bunch–Kaufman LBLᵀ costs about a Cholesky (0.2 s at 13.5k DOF)
+        // where faer's sparse LU of the same matrix takes 0.8 s and gives the same solution.
+        self.factor = Some(Factor::Lblt(Box::new(self.factorize_lblt(values)?)));
+        Ok(())
+    }
+
+    /// LU of the tangent: the fallback when an LBLᵀ solve is not accurate.
+    fn factorize_lu(&mut self, values: &[f64]) -> Result<Lu<usize, f64>, FeError> {
         if self.lu.is_none() {
             self.lu = Some(
                 SymbolicLu::try_new(self.pattern.as_ref())
@@ -249,10 +280,47 @@ impl System {
             );
         }
         let sym = self.lu.clone().ok_or_else(|| FeError::LinearSolve("no symbolic LU".into()))?;
-        let lu = Lu::try_new_with_symbolic(sym, mat)
-            .map_err(|e| FeError::LinearSolve(format!("tangent is singular: {e:?}")))?;
-        self.factor = Some(Factor::Lu(Box::new(lu)));
-        Ok(())
+        let mat = SparseColMatRef::new(self.pattern.as_ref(), values);
+        Lu::try_new_with_symbolic(sym, mat).map_err(|e| FeError::LinearSolve(format!("tangent is singular: {e:?}")))
+    }
+
+    fn factorize_lblt(&mut self, values: &[f64]) -> Result<LbltFactor, FeError> {
+        if self.cholesky.is_none() {
+            let params = CholeskySymbolicParams {
+                // faer's simplicial path factors LDLᵀ without pivoting: always supernodal.
+                supernodal_flop_ratio_threshold: SupernodalThreshold::FORCE_SUPERNODAL,
+                ..Default::default()
+            };
+            let symbolic =
+                factorize_symbolic_cholesky(self.pattern.as_ref(), Side::Lower, SymmetricOrdering::Amd, params)
+                    .map_err(|e| FeError::LinearSolve(format!("symbolic LBLᵀ: {e:?}")))?;
+            self.cholesky = Some(symbolic);
+        }
+        let symbolic = self.cholesky.as_ref().ok_or_else(|| FeError::LinearSolve("no symbolic LBLᵀ".into()))?;
+        let n = self.free_count;
+        let mut factor = LbltFactor {
+            l: vec![0.0; symbolic.len_val()],
+            subdiag: vec![0.0; n],
+            forward: vec![0; n],
+            inverse: vec![0; n],
+            tangent: values.to_vec(),
+        };
+        let par = faer::get_global_parallelism();
+        let scratch = symbolic.factorize_numeric_intranode_lblt_scratch::<f64>(par, Default::default());
+        let mut buffer =
+            MemBuffer::try_new(scratch).map_err(|e| FeError::LinearSolve(format!("LBLᵀ workspace: {e:?}")))?;
+        symbolic.factorize_numeric_intranode_lblt(
+            &mut factor.l,
+            &mut factor.subdiag,
+            &mut factor.forward,
+            &mut factor.inverse,
+            SparseColMatRef::new(self.pattern.as_ref(), values),
+            Side::Lower,
+            par,
+            MemStack::new(&mut buffer),
+            Default::default(),
+        );
+        Ok(factor)
     }
 
     /// Solves with the last factor of [`System::factorize`] (in place).
@@ -263,12 +331,13 @@ impl System {
         result
     }
 
-    fn solve_factored_timed(&self, rhs: &mut [f64]) -> Result<(), FeError> {
+    fn solve_factored_timed(&mut self, rhs: &mut [f64]) -> Result<(), FeError> {
         use faer::linalg::solvers::Solve;
         let mut x = faer::MatMut::from_column_major_slice_mut(rhs, self.free_count, 1);
         match &self.factor {
             Some(Factor::Llt(f)) => f.solve_in_place(&mut x),
             Some(Factor::Lu(f)) => f.solve_in_place(&mut x),
+            Some(Factor::Lblt(_)) => return self.solve_lblt(rhs),
             None => return Err(FeError::LinearSolve("no factorised tangent".into())),
         }
         if rhs.iter().all(|v| v.is_finite()) {
@@ -276,6 +345,56 @@ impl System {
         } else {
             Err(FeError::LinearSolve("solution is not finite (singular tangent)".into()))
         }
+    }
+
+    /// Solves with the LBLᵀ factor plus one step of iterative refinement. When the solution
+    /// still misses K x = b by more than 1e-8 ‖b‖ (a tiny pivot that intranodal pivoting could
+    /// not avoid), the tangent is factorised by LU, which replaces the factor.
+    fn solve_lblt(&mut self, rhs: &mut [f64]) -> Result<(), FeError> {
+        let (Some(Factor::Lblt(factor)), Some(symbolic)) = (&self.factor, &self.cholesky) else {
+            return Err(FeError::LinearSolve("no LBLᵀ factor".into()));
+        };
+        let perm = PermRef::new_checked(&factor.forward, &factor.inverse, self.free_count);
+        let lblt = IntranodeLbltRef::new(symbolic, &factor.l, &factor.subdiag, perm);
+        let par = faer::get_global_parallelism();
+        let mut buffer = MemBuffer::try_new(symbolic.solve_in_place_scratch::<f64>(1, par))
+            .map_err(|e| FeError::LinearSolve(format!("LBLᵀ workspace: {e:?}")))?;
+        let mut solve = |v: &mut [f64]| {
+            let n = v.len();
+            lblt.solve_in_place_with_conj(
+                Conj::No,
+                faer::MatMut::from_column_major_slice_mut(v, n, 1),
+                par,
+                MemStack::new(&mut buffer),
+            );
+        };
+        let b = rhs.to_vec();
+        let b_norm = norm(&b);
+        solve(rhs);
+        let mut miss = self.product_minus(&factor.tangent, rhs, &b);
+        solve(&mut miss);
+        rhs.iter_mut().zip(&miss).for_each(|(x, d)| *x -= d);
+        miss = self.product_minus(&factor.tangent, rhs, &b);
+        if rhs.iter().all(|v| v.is_finite()) && norm(&miss) <= 1e-8 * b_norm {
+            return Ok(());
+        }
+        let tangent = factor.tangent.clone();
+        self.factor = Some(Factor::Lu(Box::new(self.factorize_lu(&tangent)?)));
+        rhs.copy_from_slice(&b);
+        self.solve_factored_timed(rhs)
+    }
+
+    /// K x − b for tangent values on the (both-triangle) pattern.
+    fn product_minus(&self, values: &[f64], x: &[f64], b: &[f64]) -> Vec<f64> {
+        let col_ptr = self.pattern.col_ptr();
+        let row_idx = self.pattern.row_idx();
+        let mut r: Vec<f64> = b.iter().map(|v| -v).collect();
+        for (c, &xc) in x.iter().enumerate() {
+            for k in col_ptr[c]..col_ptr[c + 1] {
+                r[row_idx[k]] += values[k] * xc;
+            }
+        }
+        r
     }
 
     /// Adds `diag(global DOF)` to the diagonal entries of the tangent values.
@@ -357,4 +476,39 @@ fn build_pattern(
         })
         .collect();
     (SymbolicSparseColMat::new_checked(free_count, free_count, col_ptr, None, row_idx), positions)
+}
+
+fn norm(v: &[f64]) -> f64 {
+    v.iter().map(|x| x * x).sum::<f64>().sqrt()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::test_meshes::rectangle;
+    use crate::{ShellModel, ShellSettings};
+
+    /// A clamped plate's tangent shifted by −σ I (σ = a third of its mean diagonal) is
+    /// symmetric indefinite: Cholesky fails, LBLᵀ solves it to round-off (x known).
+    #[test]
+    fn indefinite_tangents_are_solved_by_lblt() {
+        let mesh = rectangle(8, 6, 8.0, 6.0, 0.1, true);
+        let model = ShellModel::new(&mesh, ShellSettings::default()).unwrap();
+        let x: Vec<Vector3<f64>> = model.reference_positions().to_vec();
+        let fixed: Vec<bool> = x.iter().flat_map(|p| [p.x < 1e-9 || p.x > 8.0 - 1e-9; 3]).collect();
+        let mut system = System::new(&model, &fixed).unwrap();
+        let mut values = model.assemble(&mut system, &x, 0.0, true).unwrap().values.unwrap();
+        let n = system.free_count;
+        let (col_ptr, row_idx) = (system.pattern.col_ptr().to_vec(), system.pattern.row_idx().to_vec());
+        let diagonal: Vec<usize> =
+            (0..n).map(|c| col_ptr[c] + row_idx[col_ptr[c]..col_ptr[c + 1]].binary_search(&c).unwrap()).collect();
+        let sigma = diagonal.iter().map(|&k| values[k]).sum::<f64>() / n as f64 / 3.0;
+        diagonal.iter().for_each(|&k| values[k] -= sigma);
+        let truth: Vec<f64> = (0..n).map(|i| ((i * 7919) % 101) as f64 / 50.0 - 1.0).collect();
+        let mut b: Vec<f64> = system.product_minus(&values, &truth, &vec![0.0; n]);
+        system.solve(&values, &mut b).unwrap();
+        assert!(matches!(system.factor, Some(Factor::Lblt(_))), "the shifted tangent is indefinite");
+        let error = norm(&b.iter().zip(&truth).map(|(a, t)| a - t).collect::<Vec<_>>()) / norm(&truth);
+        assert!(error < 1e-9, "relative error {error:e}");
+    }
 }
