@@ -8,12 +8,12 @@
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::perm::PermRef;
 use faer::sparse::linalg::cholesky::{
-    factorize_symbolic_cholesky, CholeskySymbolicParams, IntranodeLbltRef, SymbolicCholesky, SymmetricOrdering,
+    factorize_symbolic_cholesky, CholeskySymbolicParams, IntranodeLbltRef, LltRef, SymbolicCholesky, SymmetricOrdering,
 };
-use faer::sparse::linalg::solvers::{Llt, Lu, SymbolicLlt, SymbolicLu};
+use faer::sparse::linalg::solvers::{Lu, SymbolicLu};
 use faer::sparse::linalg::SupernodalThreshold;
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMat};
-use faer::{Conj, Side};
+use faer::{Conj, Par, Side};
 use std::collections::BTreeSet;
 
 use nalgebra::{SMatrix, Vector3};
@@ -25,9 +25,15 @@ use crate::FeError;
 
 const NONE: u32 = u32::MAX;
 
+/// The factorisations run faer's dense kernels on one thread: with rayon inside every
+/// supernode (faer's default) the closure benchmark's 4,356-triangle valve took 41.4 s, on one
+/// thread 25.8 s (2 cores; the assembly around it stays parallel).
+const PAR: Par = Par::Seq;
+
 /// A numeric factor of the tangent.
 enum Factor {
-    Llt(Llt<usize, f64>),
+    /// The values of the Cholesky factor L (pattern: the symbolic factor).
+    Llt(Vec<f64>),
     Lblt(Box<LbltFactor>),
     Lu(Box<Lu<usize, f64>>),
 }
@@ -51,9 +57,8 @@ pub(crate) struct System {
     pattern: SymbolicSparseColMat<usize>,
     /// Per face, the CSC value index of each (i, j) pair of its 18 stencil DOFs.
     positions: Vec<[u32; 324]>,
-    llt: Option<SymbolicLlt<usize>>,
     lu: Option<SymbolicLu<usize>>,
-    /// Supernodal symbolic factor for LBLᵀ.
+    /// Supernodal symbolic factor (ordering and pattern of L) for LLᵀ and LBLᵀ.
     cholesky: Option<SymbolicCholesky<usize>>,
     /// The last numeric factor (kept for modified-Newton iterations).
     factor: Option<Factor>,
@@ -107,7 +112,6 @@ impl System {
             free_count,
             pattern,
             positions,
-            llt: None,
             lu: None,
             cholesky: None,
             factor: None,
@@ -142,7 +146,6 @@ impl System {
             let (pattern, positions) = build_pattern(model, &self.dof_to_free, self.free_count, &self.couplings);
             self.pattern = pattern;
             self.positions = positions;
-            self.llt = None;
             self.lu = None;
             self.cholesky = None;
         }
@@ -232,17 +235,9 @@ impl System {
     }
 
     fn factorize_timed(&mut self, values: &[f64]) -> Result<(), FeError> {
-        let mat = SparseColMatRef::new(self.pattern.as_ref(), values);
-        if self.llt.is_none() {
-            self.llt = Some(
-                SymbolicLlt::try_new(self.pattern.as_ref(), Side::Lower)
-                    .map_err(|e| FeError::LinearSolve(format!("symbolic Cholesky: {e:?}")))?,
-            );
-        }
-        let sym = self.llt.clone().ok_or_else(|| FeError::LinearSolve("no symbolic factor".into()))?;
         self.factor = None;
-        if let Ok(llt) = Llt::try_new_with_symbolic(sym.clone(), mat, Side::Lower) {
-            self.factor = Some(Factor::Llt(llt));
+        if let Some(l) = self.factorize_llt(values)? {
+            self.factor = Some(Factor::Llt(l));
             return Ok(());
         }
         if self.regularise {
@@ -258,9 +253,8 @@ impl System {
                 for &k in &diagonal {
                     shifted[k] += shift * values[k].abs();
                 }
-                let mat = SparseColMatRef::new(self.pattern.as_ref(), &shifted);
-                if let Ok(llt) = Llt::try_new_with_symbolic(sym.clone(), mat, Side::Lower) {
-                    self.factor = Some(Factor::Llt(llt));
+                if let Some(l) = self.factorize_llt(&shifted)? {
+                    self.factor = Some(Factor::Llt(l));
                     return Ok(());
                 }
             }
@@ -269,6 +263,25 @@ impl System {
         // where faer's sparse LU of the same matrix takes 0.8 s and gives the same solution.
         self.factor = Some(Factor::Lblt(Box::new(self.factorize_lblt(values)?)));
         Ok(())
+    }
+
+    /// The Cholesky factor's values, or `None` when the tangent is not positive definite.
+    fn factorize_llt(&mut self, values: &[f64]) -> Result<Option<Vec<f64>>, FeError> {
+        let pattern = self.pattern.as_ref();
+        let symbolic = symbolic_of(pattern, &mut self.cholesky)?;
+        let mut l = vec![0.0; symbolic.len_val()];
+        let scratch = symbolic.factorize_numeric_llt_scratch::<f64>(PAR, Default::default());
+        let mut buffer = workspace(scratch)?;
+        let result = symbolic.factorize_numeric_llt(
+            &mut l,
+            SparseColMatRef::new(pattern, values),
+            Side::Lower,
+            Default::default(),
+            PAR,
+            MemStack::new(&mut buffer),
+            Default::default(),
+        );
+        Ok(result.is_ok().then_some(l))
     }
 
     /// LU of the tangent: the fallback when an LBLᵀ solve is not accurate.
@@ -285,19 +298,9 @@ impl System {
     }
 
     fn factorize_lblt(&mut self, values: &[f64]) -> Result<LbltFactor, FeError> {
-        if self.cholesky.is_none() {
-            let params = CholeskySymbolicParams {
-                // faer's simplicial path factors LDLᵀ without pivoting: always supernodal.
-                supernodal_flop_ratio_threshold: SupernodalThreshold::FORCE_SUPERNODAL,
-                ..Default::default()
-            };
-            let symbolic =
-                factorize_symbolic_cholesky(self.pattern.as_ref(), Side::Lower, SymmetricOrdering::Amd, params)
-                    .map_err(|e| FeError::LinearSolve(format!("symbolic LBLᵀ: {e:?}")))?;
-            self.cholesky = Some(symbolic);
-        }
-        let symbolic = self.cholesky.as_ref().ok_or_else(|| FeError::LinearSolve("no symbolic LBLᵀ".into()))?;
+        let pattern = self.pattern.as_ref();
         let n = self.free_count;
+        let symbolic = symbolic_of(pattern, &mut self.cholesky)?;
         let mut factor = LbltFactor {
             l: vec![0.0; symbolic.len_val()],
             subdiag: vec![0.0; n],
@@ -305,18 +308,16 @@ impl System {
             inverse: vec![0; n],
             tangent: values.to_vec(),
         };
-        let par = faer::get_global_parallelism();
-        let scratch = symbolic.factorize_numeric_intranode_lblt_scratch::<f64>(par, Default::default());
-        let mut buffer =
-            MemBuffer::try_new(scratch).map_err(|e| FeError::LinearSolve(format!("LBLᵀ workspace: {e:?}")))?;
+        let scratch = symbolic.factorize_numeric_intranode_lblt_scratch::<f64>(PAR, Default::default());
+        let mut buffer = workspace(scratch)?;
         symbolic.factorize_numeric_intranode_lblt(
             &mut factor.l,
             &mut factor.subdiag,
             &mut factor.forward,
             &mut factor.inverse,
-            SparseColMatRef::new(self.pattern.as_ref(), values),
+            SparseColMatRef::new(pattern, values),
             Side::Lower,
-            par,
+            PAR,
             MemStack::new(&mut buffer),
             Default::default(),
         );
@@ -334,11 +335,14 @@ impl System {
     fn solve_factored_timed(&mut self, rhs: &mut [f64]) -> Result<(), FeError> {
         use faer::linalg::solvers::Solve;
         let mut x = faer::MatMut::from_column_major_slice_mut(rhs, self.free_count, 1);
-        match &self.factor {
-            Some(Factor::Llt(f)) => f.solve_in_place(&mut x),
-            Some(Factor::Lu(f)) => f.solve_in_place(&mut x),
-            Some(Factor::Lblt(_)) => return self.solve_lblt(rhs),
-            None => return Err(FeError::LinearSolve("no factorised tangent".into())),
+        match (&self.factor, &self.cholesky) {
+            (Some(Factor::Llt(l)), Some(symbolic)) => {
+                let mut buffer = workspace(symbolic.solve_in_place_scratch::<f64>(1, PAR))?;
+                LltRef::new(symbolic, l).solve_in_place_with_conj(Conj::No, x, PAR, MemStack::new(&mut buffer));
+            }
+            (Some(Factor::Lu(f)), _) => f.solve_in_place(&mut x),
+            (Some(Factor::Lblt(_)), _) => return self.solve_lblt(rhs),
+            _ => return Err(FeError::LinearSolve("no factorised tangent".into())),
         }
         if rhs.iter().all(|v| v.is_finite()) {
             Ok(())
@@ -356,15 +360,13 @@ impl System {
         };
         let perm = PermRef::new_checked(&factor.forward, &factor.inverse, self.free_count);
         let lblt = IntranodeLbltRef::new(symbolic, &factor.l, &factor.subdiag, perm);
-        let par = faer::get_global_parallelism();
-        let mut buffer = MemBuffer::try_new(symbolic.solve_in_place_scratch::<f64>(1, par))
-            .map_err(|e| FeError::LinearSolve(format!("LBLᵀ workspace: {e:?}")))?;
+        let mut buffer = workspace(symbolic.solve_in_place_scratch::<f64>(1, PAR))?;
         let mut solve = |v: &mut [f64]| {
             let n = v.len();
             lblt.solve_in_place_with_conj(
                 Conj::No,
                 faer::MatMut::from_column_major_slice_mut(v, n, 1),
-                par,
+                PAR,
                 MemStack::new(&mut buffer),
             );
         };
@@ -476,6 +478,29 @@ fn build_pattern(
         })
         .collect();
     (SymbolicSparseColMat::new_checked(free_count, free_count, col_ptr, None, row_idx), positions)
+}
+
+/// The symbolic factor of `pattern` (AMD ordering, supernodal), made once per pattern in `slot`.
+fn symbolic_of<'a>(
+    pattern: faer::sparse::SymbolicSparseColMatRef<'_, usize>,
+    slot: &'a mut Option<SymbolicCholesky<usize>>,
+) -> Result<&'a SymbolicCholesky<usize>, FeError> {
+    if slot.is_none() {
+        let params = CholeskySymbolicParams {
+            // faer's simplicial path factors LDLᵀ without pivoting: always supernodal.
+            supernodal_flop_ratio_threshold: SupernodalThreshold::FORCE_SUPERNODAL,
+            ..Default::default()
+        };
+        let symbolic = factorize_symbolic_cholesky(pattern, Side::Lower, SymmetricOrdering::Amd, params)
+            .map_err(|e| FeError::LinearSolve(format!("symbolic Cholesky: {e:?}")))?;
+        *slot = Some(symbolic);
+    }
+    slot.as_ref().ok_or_else(|| FeError::LinearSolve("no symbolic Cholesky".into()))
+}
+
+/// faer's workspace for one factorisation or solve.
+fn workspace(size: faer::dyn_stack::StackReq) -> Result<MemBuffer, FeError> {
+    MemBuffer::try_new(size).map_err(|e| FeError::LinearSolve(format!("factorisation workspace: {e:?}")))
 }
 
 fn norm(v: &[f64]) -> f64 {
