@@ -66,7 +66,7 @@ pub(crate) struct System {
     pub solve_seconds: f64,
     /// Numeric factorisations so far.
     pub factorizations: usize,
-    /// On an indefinite tangent, factorise a diagonally shifted one before falling back to LU.
+    /// On an indefinite tangent, factorise a diagonally shifted one before falling back to LBLᵀ.
     pub regularise: bool,
     /// Reused buffer of the face tangents.
     pub tangents: Vec<SMatrix<f64, 18, 18>>,
