@@ -295,7 +295,7 @@ impl VerletLists {
     fn put_back(&self, mut list: VerletList) {
         let Ok(mut guard) = self.lists.lock() else { return };
         let (clock, lists) = &mut *guard;
-        list.last_use = list.last_use.max(*clock);
+        list.last_use = *clock;
         if let Some(slot) = lists.iter_mut().min_by_key(|l| l.as_ref().map_or(0, |l| l.last_use)) {
             *slot = Some(list);
         }

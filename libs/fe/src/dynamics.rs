@@ -14,7 +14,7 @@ use nalgebra::Vector3;
 use vt_observe::{Observer, Stage};
 
 use crate::statics::Constraints;
-use crate::system::{Assembled, System};
+use crate::system::{norm, Assembled, System};
 use crate::{FeError, ShellModel};
 
 /// Time integration scheme.
@@ -331,10 +331,6 @@ fn run(
 fn report_solver(stage: &Stage, system: &System, steps: usize) {
     stage.value("linear solve seconds", steps as u64, system.solve_seconds);
     stage.value("factorisations", steps as u64, system.factorizations as f64);
-}
-
-fn norm(v: &[f64]) -> f64 {
-    v.iter().map(|x| x * x).sum::<f64>().sqrt()
 }
 
 /// One time step: Newton on the positions at t + Δt. Returns the new state, the iterations

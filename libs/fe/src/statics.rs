@@ -6,7 +6,7 @@ use nalgebra::Vector3;
 
 use vt_observe::{Observer, Stage};
 
-use crate::system::System;
+use crate::system::{norm, System};
 use crate::{FeError, ShellModel};
 
 /// Boundary conditions: which components of each vertex are prescribed, and their
@@ -87,10 +87,6 @@ struct NewtonFailure {
     residual: f64,
     displacement: f64,
     reason: String,
-}
-
-fn norm(v: &[f64]) -> f64 {
-    v.iter().map(|x| x * x).sum::<f64>().sqrt()
 }
 
 /// External loads at load factor t = 1 (scaled by t).

@@ -503,7 +503,8 @@ fn workspace(size: faer::dyn_stack::StackReq) -> Result<MemBuffer, FeError> {
     MemBuffer::try_new(size).map_err(|e| FeError::LinearSolve(format!("factorisation workspace: {e:?}")))
 }
 
-fn norm(v: &[f64]) -> f64 {
+/// Euclidean norm of a free-DOF vector (residuals, steps).
+pub(crate) fn norm(v: &[f64]) -> f64 {
     v.iter().map(|x| x * x).sum::<f64>().sqrt()
 }
 
