@@ -12,7 +12,13 @@ MSD and Dice of the propagated segmentation against the closed truth
 (`valvetrack metrics`), and the leaflet warp error: the true closed mid-surface pushed
 through the fixed → moving map against the true open mid-surface (same vertices).
 
+Greedy adds seeded random noise to NCC images (`-seed`, GREEDY_NOTES §1.4), so its NCC
+results differ from seed to seed: it runs once per seed of `--greedy-seeds` and the table
+gives the mean and the range over the seeds (SSD adds no noise: one run). valvetrack adds
+none; it runs once.
+
     .venv/bin/python bench/registration.py [--cases tee,ct,binary] [--threads 2] [--small]
+                                           [--greedy-seeds 1,2,3]
 """
 import argparse
 import json
@@ -63,10 +69,12 @@ def binarise(src, dst):
     nib.save(nib.Nifti1Image(data, img.affine), str(dst))
 
 
-def run_tool(tool, case, fixed, moving, metric, threads, work):
-    out = work / tool
+def run_tool(tool, case, fixed, moving, metric, threads, work, seed=None):
+    out = work / (tool if seed is None else f"{tool}-seed{seed}")
     out.mkdir()
     common = ["-d", 3, "-threads", threads, "-n", "100x50x10", "-m", *metric]
+    if seed is not None:
+        common += ["-seed", seed]
     t1, m1 = measured(tool_command(tool, [*common, "-a", "-dof", 12, "-ia-image-centers", "-i", fixed, moving,
                                           "-o", out / "affine.mat"]))
     t2, m2 = measured(tool_command(tool, [*common, "-svlb", "-i", fixed, moving, "-it", out / "affine.mat",
@@ -89,8 +97,10 @@ def main():
     ap.add_argument("--cases", default="tee,ct,binary")
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--small", action="store_true", help="small phantoms (a quick check of the script)")
+    ap.add_argument("--greedy-seeds", default="1,2,3", help="Greedy's -seed values for NCC pairs")
     ap.add_argument("--json", type=Path)
     args = ap.parse_args()
+    seeds = [int(s) for s in args.greedy_seeds.split(",")]
     size = "small" if args.small else "full"
     results = []
     with tempfile.TemporaryDirectory() as tmp:
@@ -106,20 +116,25 @@ def main():
                 fixed, moving, metric = tmp / "b1.nii.gz", tmp / "b0.nii.gz", ["SSD"]
                 binarise(case / "seg_closed.nii.gz", fixed)
                 binarise(case / "seg_open.nii.gz", moving)
-            row = {"case": name}
-            for tool in ("valvetrack", "greedy"):
-                work = tmp / f"{name}-work"
-                work.mkdir(exist_ok=True)
-                row[tool] = run_tool(tool, case, fixed, moving, metric, args.threads, work)
+            work = tmp / f"{name}-work"
+            work.mkdir()
+            runs = [run_tool("greedy", case, fixed, moving, metric, args.threads, work, seed)
+                    for seed in (seeds if metric[0] == "NCC" else seeds[:1])]
+            row = {"case": name, "valvetrack": run_tool("valvetrack", case, fixed, moving, metric, args.threads, work),
+                   "greedy_runs": runs, "greedy": {k: float(np.mean([r[k] for r in runs])) for k in runs[0]}}
             results.append(row)
-    print(f"{'case':<8} {'tool':<11} {'time s':>7} {'peak MiB':>9} {'MSD mm':>7} {'Dice':>6} {'leaflet err mm':>15}")
+    keys = ("seconds", "peak_mib", "msd_mm", "dice", "leaflet_warp_error_mm")
+    print(f"{'case':<8} {'tool':<16} {'time s':>7} {'peak MiB':>9} {'MSD mm':>7} {'Dice':>6} {'leaflet err mm':>15}")
     for r in results:
-        for tool in ("valvetrack", "greedy"):
-            x = r[tool]
-            print(f"{r['case']:<8} {tool:<11} {x['seconds']:7.1f} {x['peak_mib']:9.0f} {x['msd_mm']:7.3f} "
+        rows = [("valvetrack", r["valvetrack"]), (f"greedy mean of {len(r['greedy_runs'])}", r["greedy"])]
+        if len(r["greedy_runs"]) > 1:
+            rows += [("greedy min", {k: min(x[k] for x in r["greedy_runs"]) for k in keys}),
+                     ("greedy max", {k: max(x[k] for x in r["greedy_runs"]) for k in keys})]
+        for tool, x in rows:
+            print(f"{r['case']:<8} {tool:<16} {x['seconds']:7.1f} {x['peak_mib']:9.0f} {x['msd_mm']:7.3f} "
                   f"{x['dice']:6.3f} {x['leaflet_warp_error_mm']:15.3f}")
         v, g = r["valvetrack"], r["greedy"]
-        print(f"{r['case']:<8} {'ratio':<11} {v['seconds'] / g['seconds']:7.2f} {v['peak_mib'] / g['peak_mib']:9.2f}")
+        print(f"{r['case']:<8} {'ratio':<16} {v['seconds'] / g['seconds']:7.2f} {v['peak_mib'] / g['peak_mib']:9.2f}")
     if args.json:
         args.json.write_text(json.dumps(results, indent=2))
 

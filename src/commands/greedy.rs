@@ -13,6 +13,9 @@ use super::registration_steps::{self as steps, DeformableOutputs, Reslice};
 ///   affine:      -d 3 -a -dof 12 -ia-image-centers -n 100x50x10 -m NCC 2x2x2|SSD|MI|NMI -i F M -o A.mat
 ///   deformable:  -d 3 -n 100x50x10 -m NCC 2x2x2 [-sv|-svlb] [-s 1.732vox 0.707vox] [-e 1]
 ///                [-exp 6] -i F M -it A.mat -o W.nii.gz [-oinv Winv.nii.gz] [-gm mask] [-mm mask]
+///                [-wp 0.1] (written warps rounded to 0.1 voxel as Greedy does; -wp 0: exact)
+///   accepted everywhere, no result depends on them: -threads N, -seed N, -noise X (valvetrack
+///                adds no noise to the images, so its result is the same for every seed)
 ///   reslicing:   -d 3 -rf REF [-ri LINEAR|NN|LABEL 0.2vox] -rm IN OUT … [-rs MESH OUT]
 ///                [-rc COMPOSED.nii.gz] [-rj JAC.nii.gz] -r W.nii.gz A.mat[,-1] …
 /// Files are Greedy's: RAS 4x4 .mat (or ITK transform files), LPS warps in NIfTI.
@@ -23,6 +26,9 @@ pub struct Args {
     #[arg(trailing_var_arg = true, allow_hyphen_values = true, required = true)]
     options: Vec<String>,
 }
+
+/// Greedy's default `-wp`: warps are written rounded to 0.1 voxel (GREEDY_NOTES §1.9).
+const GREEDY_WARP_PRECISION: f64 = 0.1;
 
 fn sigma(s: SigmaArg) -> SmoothingSigma {
     match s {
@@ -114,7 +120,11 @@ pub fn run(args: Args, observer: &dyn Observer) -> Result<()> {
             initial.as_ref(),
             (a.fixed_mask.as_ref(), a.moving_mask.as_ref()),
             &deformable_params(&a),
-            DeformableOutputs { warp: output, inverse: a.inverse_output.as_deref() },
+            DeformableOutputs {
+                warp: output,
+                inverse: a.inverse_output.as_deref(),
+                precision: a.warp_precision.unwrap_or(GREEDY_WARP_PRECISION),
+            },
             observer,
         )?;
     }

@@ -77,6 +77,8 @@ pub struct GreedyArgs {
     pub mode: ModeArg,
     pub exp_steps: Option<u32>,
     pub inverse_output: Option<PathBuf>,
+    /// `-wp`: written warps are rounded to this many voxels (Greedy's default 0.1 if `None`).
+    pub warp_precision: Option<f64>,
     pub threads: Option<usize>,
     pub fixed_mask: Option<PathBuf>,
     pub moving_mask: Option<PathBuf>,
@@ -222,7 +224,14 @@ pub fn parse(words: &[String]) -> Result<GreedyArgs> {
             "-svlb" => a.mode = ModeArg::Svlb,
             "-exp" => a.exp_steps = Some(w.number(option, "a number of squaring steps")?),
             "-oinv" => a.inverse_output = Some(w.value(option, "an output file")?.into()),
+            "-wp" => a.warp_precision = Some(w.number(option, "a precision in voxels (0: exact)")?),
             "-threads" => a.threads = Some(w.number(option, "a thread count")?),
+            // Greedy adds Gaussian noise (sd `-noise` × intensity range, seeded by `-seed`,
+            // default the clock) to NCC images against 0/0 in flat windows; valvetrack's
+            // variance regulariser needs none and adds none, so both are accepted and change
+            // nothing (the result is the same for every seed).
+            "-seed" => _ = w.number::<u64>(option, "a random seed")?,
+            "-noise" => _ = w.number::<f64>(option, "a noise level")?,
             "-gm" => a.fixed_mask = Some(w.value(option, "a fixed mask image")?.into()),
             "-mm" => a.moving_mask = Some(w.value(option, "a moving mask image")?.into()),
             "-rf" => a.reference = Some(w.value(option, "a reference image")?.into()),
@@ -284,7 +293,7 @@ mod tests {
     #[test]
     fn deformable_with_inverse_and_sigmas() {
         let a = parse(&words(
-            "-d 3 -n 100x50x10 -m NCC 2x2x2 -svlb -s 1.732vox 0.5mm -e 0.5 -exp 6 -i f m -it a.mat -o w.nii.gz -oinv wi.nii.gz -threads 2",
+            "-d 3 -n 100x50x10 -m NCC 2x2x2 -svlb -s 1.732vox 0.5mm -e 0.5 -exp 6 -i f m -it a.mat -o w.nii.gz -oinv wi.nii.gz -threads 2 -seed 7 -noise 0",
         ))
         .unwrap();
         assert_eq!(a.mode, ModeArg::Svlb);
@@ -292,6 +301,8 @@ mod tests {
         assert_eq!((a.epsilon, a.exp_steps, a.threads), (Some(0.5), Some(6), Some(2)));
         assert_eq!(a.initial_transforms, vec![TransformArg { path: "a.mat".into(), inverse: false }]);
         assert_eq!(a.inverse_output, Some("wi.nii.gz".into()));
+        assert_eq!(a.warp_precision, None);
+        assert_eq!(parse(&words("-wp 0 -i f m")).unwrap().warp_precision, Some(0.0));
     }
 
     #[test]

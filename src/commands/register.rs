@@ -114,7 +114,7 @@ pub fn run(args: Args, observer: &dyn Observer) -> Result<()> {
             Some(&affine),
             (args.fixed_mask.as_ref(), args.moving_mask.as_ref()),
             &params,
-            DeformableOutputs { warp: &warp_path, inverse: Some(&inverse_path) },
+            DeformableOutputs { warp: &warp_path, inverse: Some(&inverse_path), precision: 0.0 },
             observer,
         )?;
         chain.insert(0, Transform::field(warp));

@@ -71,6 +71,8 @@ pub fn affine(
 pub struct DeformableOutputs<'a> {
     pub warp: &'a Path,
     pub inverse: Option<&'a Path>,
+    /// Written warps are rounded to multiples of this many voxels (Greedy `-wp`; 0: exact).
+    pub precision: f64,
 }
 
 /// Deformable registration of `moving` to `fixed` after `initial` (fixed → moving
@@ -96,9 +98,9 @@ pub fn deformable(
     };
     let result = vt_registration::register_deformable(&inputs, params, observer)
         .with_context(|| format!("deformable registration of {} to {}", moving.display(), fixed.display()))?;
-    vt_transform::write_warp(outputs.warp, &result.warp)?;
+    vt_transform::write_warp(outputs.warp, &result.warp.rounded_in_voxels(outputs.precision))?;
     if let Some(path) = outputs.inverse {
-        vt_transform::write_warp(path, &result.inverse_warp()?)?;
+        vt_transform::write_warp(path, &result.inverse_warp()?.rounded_in_voxels(outputs.precision))?;
     }
     Ok(result.warp)
 }

@@ -6,7 +6,7 @@
 use nalgebra::{Matrix3, Point3, Vector3};
 use rayon::prelude::*;
 use vt_observe::{Observer, Stage};
-use vt_transform::{Affine, DisplacementField};
+use vt_transform::{reslice_linear, Affine, Chain, DisplacementField, Transform};
 use vt_volume::{Geometry, GrayVolume, GRID_TOLERANCE_MM};
 
 use crate::affine::{level_bins, level_note};
@@ -64,17 +64,14 @@ struct DeformLevel {
     bins: Option<(Vec<u8>, Vec<u8>)>,
 }
 
-/// Resamples `moving` onto the fixed grid through `affine` (trilinear, 0 outside).
+/// Resamples `moving` onto the fixed grid through `affine` as Greedy does before a
+/// deformable run (`-it`): trilinear, the moving image padded with 0, so the value fades to 0
+/// within one voxel outside its grid. (Cutting to 0 at the voxel-centre hull instead puts a
+/// step edge along the border that the moving image does not have; its NCC force can be the
+/// largest of the field and then sets the step normalisation, shrinking every step inside.)
 fn to_fixed_space(moving: &GrayVolume, fixed: &Geometry, affine: &Affine) -> Result<GrayVolume, RegistrationError> {
-    let data = (0..fixed.len())
-        .into_par_iter()
-        .with_min_len(256)
-        .map(|n| {
-            let x = fixed.index_to_world(n);
-            moving.sample_linear(&affine.apply(&x), 0.0)
-        })
-        .collect();
-    Ok(GrayVolume::from_vec(fixed.clone(), data)?)
+    let chain = Chain::new(vec![Transform::Affine(affine.clone())])?;
+    Ok(reslice_linear(moving, &chain, fixed, 0.0))
 }
 
 fn check_mask(mask: &GrayVolume, grid: &Geometry, what: &'static str) -> Result<(), RegistrationError> {
@@ -138,19 +135,45 @@ fn to_physical(u: &[Vector3<f64>], g: &Geometry) -> Result<DisplacementField, Re
     Ok(DisplacementField::from_vec(g.clone(), u.par_iter().map(|v| lin * v).collect())?)
 }
 
+/// The displacement d of the current map x ↦ x + d(x) (voxel units), as the cost pass reads
+/// it: a stored field, or in the velocity modes the last squaring of the exponential done
+/// on the fly, d = w + w∘(Id + w) from the field w of the squarings before it (the arithmetic
+/// of `compose_into`, so the same bits as storing exp(u) first, without writing and rereading
+/// a whole field per iteration).
+#[derive(Debug, Clone, Copy)]
+enum Displacement<'a> {
+    Field(&'a [Vector3<f64>]),
+    SquareOf(&'a [Vector3<f64>]),
+}
+
+impl Displacement<'_> {
+    /// d at voxel `n`, whose voxel coordinates are `x`.
+    #[inline]
+    fn at(&self, dims: [usize; 3], n: usize, x: &Vector3<f64>) -> Vector3<f64> {
+        match *self {
+            Displacement::Field(u) => u[n],
+            Displacement::SquareOf(w) => {
+                let b = w[n];
+                b + sample_field(w, dims, &(x + b))
+            }
+        }
+    }
+}
+
 /// The 0/1 weight of every fixed voxel: inside the fixed mask and mapped inside the moving
 /// mask (`None` without masks).
-fn voxel_weights(level: &DeformLevel, phi: &[Vector3<f64>]) -> Option<Vec<f64>> {
+fn voxel_weights(level: &DeformLevel, phi: Displacement) -> Option<Vec<f64>> {
     if level.fixed_mask.is_none() && level.moving_mask.is_none() {
         return None;
     }
     let dims = level.geometry.dims;
-    let mut mask = vec![0.0; phi.len()];
+    let mut mask = vec![0.0; level.geometry.len()];
     mask.par_chunks_mut(dims[0]).enumerate().for_each(|(r, w_row)| {
         let (j, k) = ((r % dims[1]) as f64, (r / dims[1]) as f64);
         for (i, w) in w_row.iter_mut().enumerate() {
             let n = r * dims[0] + i;
-            let p = Vector3::new(i as f64, j, k) + phi[n];
+            let x = Vector3::new(i as f64, j, k);
+            let p = x + phi.at(dims, n, &x);
             let inside_moving_mask =
                 level
                     .moving_mask
@@ -176,14 +199,14 @@ struct Scratch {
     update: Field,
     /// The unsmoothed new field u1; before that, the second buffer of the squarings.
     next: Field,
-    /// exp(root).
+    /// The squarings of exp(root) but the last (see `Displacement::SquareOf`).
     exp: Field,
 }
 
 /// Per-iteration work: the cost, and the descent force at every voxel (voxel units) into
 /// `scratch.force`. The sampled gradients are stored in the force buffer and scaled in place
 /// by the metric's derivative, so the pass needs no per-voxel tuple image.
-fn cost_and_force(level: &DeformLevel, phi: &[Vector3<f64>], params: &DeformableParams, scratch: &mut Scratch) -> f64 {
+fn cost_and_force(level: &DeformLevel, phi: Displacement, params: &DeformableParams, scratch: &mut Scratch) -> f64 {
     let dims = level.geometry.dims;
     let mask = voxel_weights(level, phi);
     let metric = match (params.metric.kind(), &level.bins) {
@@ -201,7 +224,8 @@ fn cost_and_force(level: &DeformLevel, phi: &[Vector3<f64>], params: &Deformable
             let moving = BinnedMoving { dims, bins: moving_bins };
             let position = |n: usize| {
                 let [i, j, k] = ijk(dims, n);
-                Vector3::new(i as f64, j as f64, k as f64) + phi[n]
+                let x = Vector3::new(i as f64, j as f64, k as f64);
+                x + phi.at(dims, n, &x)
             };
             let mut e = evaluate_mi(flavor, fixed_bins, &moving, position, mask.as_deref());
             e.gradient.par_iter_mut().for_each(|g| *g = -*g);
@@ -210,14 +234,15 @@ fn cost_and_force(level: &DeformLevel, phi: &[Vector3<f64>], params: &Deformable
         }
     };
     let Scratch { metric: metric_scratch, m, dcost_dm, force, .. } = scratch;
-    m.resize(phi.len(), 0.0);
-    force.resize(phi.len(), Vector3::zeros());
+    let len = level.geometry.len();
+    m.resize(len, 0.0);
+    force.resize(len, Vector3::zeros());
     let row = dims[0];
     m.par_chunks_mut(row).zip(force.par_chunks_mut(row)).enumerate().for_each(|(r, (m_row, g_row))| {
         let (j, k) = ((r % dims[1]) as f64, (r / dims[1]) as f64);
-        let phi_row = &phi[r * row..][..row];
-        for (i, ((mv, g), d)) in m_row.iter_mut().zip(g_row.iter_mut()).zip(phi_row).enumerate() {
-            (*mv, *g) = sample_with_gradient(&level.moving, &(Vector3::new(i as f64, j, k) + d));
+        for (i, (mv, g)) in m_row.iter_mut().zip(g_row.iter_mut()).enumerate() {
+            let x = Vector3::new(i as f64, j, k);
+            (*mv, *g) = sample_with_gradient(&level.moving, &(x + phi.at(dims, r * row + i, &x)));
         }
     });
     let cost = evaluate_into(&metric, dims, &level.fixed.data, m, mask.as_deref(), metric_scratch, dcost_dm);
@@ -316,13 +341,14 @@ pub fn register_deformable(
         let mut converged_early = false;
         let mut scratch = Scratch::default();
         for it in 0..iterations {
-            let cost = if params.mode == DeformableMode::Greedy {
-                cost_and_force(&level, &u, params, &mut scratch)
+            let cost = if params.mode == DeformableMode::Greedy || params.exp_steps == 0 {
+                cost_and_force(&level, Displacement::Field(&u), params, &mut scratch)
             } else {
-                let mut exp = std::mem::take(&mut scratch.exp);
-                exp_root_into(&u, level.geometry.dims, params.exp_steps, &mut exp, &mut scratch.next);
-                let cost = cost_and_force(&level, &exp, params, &mut scratch);
-                scratch.exp = exp;
+                // All squarings but the last; the cost pass does the last one on the fly.
+                let mut w = std::mem::take(&mut scratch.exp);
+                exp_root_into(&u, level.geometry.dims, params.exp_steps - 1, &mut w, &mut scratch.next);
+                let cost = cost_and_force(&level, Displacement::SquareOf(&w), params, &mut scratch);
+                scratch.exp = w;
                 cost
             };
             stage.value(&cost_name, it as u64, cost);

@@ -176,6 +176,29 @@ fn initial_affine_is_applied_before_the_warp() {
 }
 
 #[test]
+fn initial_affine_resamples_the_moving_image_as_greedys_reslicing_does() {
+    // Greedy resamples the moving image into the fixed space through `-it` first, with its
+    // reslicer's border rule (the image fades to 0 within one voxel outside its grid). A run
+    // with the affine must equal a run on the image resliced that way; an affine that maps
+    // the fixed grid's border 0.6 voxel past the moving grid's tells the rules apart.
+    let g = centred_grid([20, 20, 20], [1.5; 3]);
+    let value = |p: &Point3<f64>| blobs(p, EXTENT) + 1.0;
+    let fixed = sample_image(&g, value);
+    let moving = sample_image(&g, value);
+    let affine = Affine { matrix: nalgebra::Matrix4::new_translation(&Vector3::new(0.9, -0.3, 0.0)) };
+    let chain = Chain::new(vec![Transform::Affine(affine.clone())]).unwrap();
+    let resliced = reslice_linear(&moving, &chain, &g, 0.0);
+    let params = DeformableParams { iterations: vec![4, 3], ..Default::default() };
+    let mut with_affine = inputs(&fixed, &moving);
+    with_affine.affine = Some(&affine);
+    let a = register_deformable(&with_affine, &params, &Silent).unwrap();
+    let b = register_deformable(&inputs(&fixed, &resliced), &params, &Silent).unwrap();
+    let largest = a.warp.data().iter().zip(b.warp.data()).map(|(x, y)| (x - y).norm()).fold(0.0, f64::max);
+    assert!(largest < 1e-9, "warps differ by up to {largest} mm");
+    assert!(a.warp.max_norm() > 1e-3, "the border band moved nothing");
+}
+
+#[test]
 fn moving_mask_removes_the_cost_and_force_of_voxels_mapped_outside_it() {
     let dims = [8, 6, 5];
     let g = centred_grid(dims, [1.0; 3]);
@@ -193,7 +216,7 @@ fn moving_mask_removes_the_cost_and_force_of_voxels_mapped_outside_it() {
     };
     let params = DeformableParams { metric: Metric::Ssd, ..Default::default() };
     let mut scratch = Scratch::default();
-    let cost = cost_and_force(&level, &vec![Vector3::zeros(); n], &params, &mut scratch);
+    let cost = cost_and_force(&level, Displacement::Field(&vec![Vector3::zeros(); n]), &params, &mut scratch);
     let force = &scratch.force;
     let kept: Vec<usize> = (0..n).filter(|&m| keep(m)).collect();
     let want = kept.iter().map(|&m| (fixed[m] - moving[m]).powi(2)).sum::<f64>() / kept.len() as f64;

@@ -5,7 +5,7 @@
 
 use nalgebra::Vector3;
 use rayon::prelude::*;
-use vt_volume::Geometry;
+use vt_volume::{GaussianKernel, Geometry};
 
 /// Elements per reduction chunk: chunks are summed sequentially, then the chunk sums
 /// in order, so a reduction gives the same bits for any thread count.
@@ -231,20 +231,17 @@ pub(crate) fn box_sums<const K: usize>(
     out
 }
 
-/// Gaussian kernel truncation in standard deviations for field smoothing (the mass
-/// beyond 4σ, 6e-5, is renormalised away; Greedy's recursive filter is untruncated).
-const FIELD_KERNEL_SIGMAS: f64 = 4.0;
+/// The kernel of the update and field smoothing: Greedy's (ITK's recursive Gaussian), whose
+/// smoothing at a given σ is weaker than a sampled Gaussian's (see `GaussianKernel`), so
+/// `-s σ₁ σ₂` regularises exactly as much as in Greedy. (The pyramid keeps the sampled
+/// kernel: on images with flat background the recursive kernel's negative lobes leave
+/// ripples of ~1e-3 of an edge's height, which Greedy's added noise drowns but which NCC
+/// without noise locks onto — measured on the TEE phantom: MSD 2.14 mm against 1.87 mm.)
+const FIELD_KERNEL: GaussianKernel = GaussianKernel::ItkRecursive;
 
-/// Normalised half kernel `w[0..=r]` for σ voxels; empty when σ ≤ 0 or the line is trivial.
+/// The normalised half kernel of [`FIELD_KERNEL`] for σ voxels on a line of `line_len`.
 fn half_kernel(sigma: f64, line_len: usize) -> Vec<f64> {
-    if !(sigma.is_finite() && sigma > 0.0) || line_len < 2 {
-        return Vec::new();
-    }
-    let radius = ((FIELD_KERNEL_SIGMAS * sigma).ceil() as usize).clamp(1, line_len);
-    let mut w: Vec<f64> = (0..=radius).map(|d| (-(d as f64).powi(2) / (2.0 * sigma * sigma)).exp()).collect();
-    let total = w[0] + 2.0 * w[1..].iter().sum::<f64>();
-    w.iter_mut().for_each(|x| *x /= total);
-    w
+    vt_volume::half_kernel(FIELD_KERNEL, sigma, line_len)
 }
 
 /// One symmetric kernel application on flat component arrays:

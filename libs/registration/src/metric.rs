@@ -66,14 +66,40 @@ pub(crate) struct MetricEval {
 }
 
 /// Buffers of the NCC evaluation, kept between evaluations: reusing them avoids mapping and
-/// faulting in ~100 bytes per voxel of fresh memory at every iteration.
+/// faulting in ~100 bytes per voxel of fresh memory at every iteration. One scratch serves
+/// one fixed image (a pyramid level): the fixed image's window sums are computed at the
+/// first evaluation and kept.
 #[derive(Debug, Default)]
 pub(crate) struct MetricScratch {
-    /// Flat in-plane box sums: first of [f, m, f², m², fm], then of the coefficients. Free
+    /// Flat in-plane box sums: first of [m, m², fm], then of the coefficients. Free
     /// between evaluations: the deformable field smoothing borrows it (`buffer`).
     sums: Vec<f64>,
     /// Per window: the three adjoint coefficients.
     coefficients: Vec<[f64; 3]>,
+    /// The fixed image's window sums [Σf, Σf²] for this radius (they do not change between
+    /// evaluations; the same arithmetic as the moving channels, so the same bits as summing
+    /// all five channels together).
+    fixed_windows: Option<FixedWindows>,
+}
+
+#[derive(Debug)]
+struct FixedWindows {
+    radius: [usize; 3],
+    len: usize,
+    sums: Vec<[f64; 2]>,
+}
+
+impl FixedWindows {
+    fn new(dims: [usize; 3], f: &[f64], radius: [usize; 3], planar: &mut Vec<f64>) -> FixedWindows {
+        box_sums_xy_into(dims, radius, |n| [f[n], f[n] * f[n]], planar);
+        let slice = dims[0] * dims[1];
+        let mut sums = vec![[0.0; 2]; f.len()];
+        let planar = &*planar;
+        sums.par_chunks_mut(slice)
+            .enumerate()
+            .for_each(|(k, out)| box_sum_z_slice(planar, dims, radius[2], k, out.as_flattened_mut()));
+        FixedWindows { radius, len: f.len(), sums }
+    }
 }
 
 impl MetricScratch {
@@ -151,8 +177,13 @@ fn ncc(
     let len = f.len();
     let slice = dims[0] * dims[1];
     let n_win = radius.iter().map(|r| (2 * r + 1) as f64).product::<f64>();
-    let MetricScratch { sums, coefficients } = scratch;
-    box_sums_xy_into(dims, radius, |n| [f[n], m[n], f[n] * f[n], m[n] * m[n], f[n] * m[n]], sums);
+    let MetricScratch { sums, coefficients, fixed_windows } = scratch;
+    let windows = match fixed_windows.take() {
+        Some(w) if w.radius == radius && w.len == len => w,
+        _ => FixedWindows::new(dims, f, radius, sums),
+    };
+    let fixed_sums = &*fixed_windows.insert(windows).sums;
+    box_sums_xy_into(dims, radius, |n| [m[n], m[n] * m[n], f[n] * m[n]], sums);
     // Per window (z-slice by z-slice): ncc summed in voxel order, the mask count, and the
     // three adjoint coefficients (zero outside the mask).
     coefficients.resize(len, [0.0; 3]);
@@ -161,17 +192,18 @@ fn ncc(
         .par_chunks_mut(slice)
         .enumerate()
         .map_init(
-            || vec![0.0; 5 * slice],
+            || vec![0.0; 3 * slice],
             |window, (k, coef)| {
                 box_sum_z_slice(stats, dims, radius[2], k, window);
+                let fixed = &fixed_sums[k * slice..][..slice];
                 let mut acc = [0.0; 2];
-                for (e, (c, s)) in coef.iter_mut().zip(window.chunks_exact(5)).enumerate() {
+                for (e, ((c, s), &[sf, sff])) in coef.iter_mut().zip(window.chunks_exact(3)).zip(fixed).enumerate() {
                     let w = mask_at(mask, k * slice + e);
                     if w == 0.0 {
                         *c = [0.0; 3];
                         continue;
                     }
-                    let (sf, sm, sff, smm, sfm) = (s[0], s[1], s[2], s[3], s[4]);
+                    let (sm, smm, sfm) = (s[0], s[1], s[2]);
                     let cov = n_win * sfm - sf * sm;
                     let var_f = n_win * sff - sf * sf + NCC_VARIANCE_EPSILON;
                     let var_m = n_win * smm - sm * sm + NCC_VARIANCE_EPSILON;

@@ -110,6 +110,22 @@ impl DisplacementField {
         self.data
     }
 
+    /// The field with every displacement component, in voxel units of its grid, rounded to
+    /// the nearest multiple of `precision` voxels (Greedy's `-wp`, applied before writing a warp:
+    /// the file compresses far better; the change is at most `precision / 2` voxel per
+    /// component). A `precision` that is not positive and finite leaves the field as it is.
+    pub fn rounded_in_voxels(&self, precision: f64) -> DisplacementField {
+        if !(precision.is_finite() && precision > 0.0) {
+            return self.clone();
+        }
+        let lin = self.geometry.linear();
+        let Some(to_voxels) = lin.try_inverse() else { return self.clone() };
+        // Greedy's rounding: floor(v / p + 0.5) · p.
+        let round = |v: f64| (v / precision + 0.5).floor() * precision;
+        let data = self.data.par_iter().map(|u| lin * (to_voxels * u).map(round)).collect();
+        DisplacementField { geometry: self.geometry.clone(), data }
+    }
+
     /// Largest |u| over the voxel centres (mm).
     pub fn max_norm(&self) -> f64 {
         self.data.iter().map(|u| u.norm()).fold(0.0, f64::max)

@@ -6,7 +6,8 @@
 //!
 //! - [`nifti_io`]: NIfTI-1 `.nii`/`.nii.gz` read (3D, or one frame of 4D) and atomic write.
 //! - sampling (`Volume::sample_*`), [`resample_linear`], [`resample_nearest`].
-//! - [`gaussian_smooth`]: separable, replicate boundary.
+//! - [`gaussian_smooth`], [`gaussian_smooth_with`]: separable, replicate boundary, sampled
+//!   or ITK-recursive kernel.
 //! - [`distance_transform`], [`signed_distance`]: exact Euclidean, anisotropic spacing.
 //! - [`marching_cubes`], [`marching_cubes_label`]: closed, oriented iso-surfaces in world mm.
 
@@ -31,7 +32,7 @@ pub use nifti_io::{
     write_labels, write_scalar, write_vector3, GeometrySource, NiftiInfo, VoxelType,
 };
 pub use resample::{resample_linear, resample_nearest};
-pub use smooth::{gaussian_smooth, Sigma, Smoothable};
+pub use smooth::{gaussian_smooth, gaussian_smooth_with, half_kernel, GaussianKernel, Sigma, Smoothable};
 pub use surface::{marching_cubes, marching_cubes_label, IsoSurface};
 pub use volume::{BinaryVolume, GrayVolume, LabelVolume, Volume};
 

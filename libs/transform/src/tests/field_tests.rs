@@ -100,3 +100,31 @@ fn field_operations_are_bit_identical_across_thread_counts() {
     let bits = |v: &vt_volume::Volume<f64>| v.data().iter().map(|x| x.to_bits()).collect::<Vec<_>>();
     assert_eq!(bits(&a.1), bits(&b.1));
 }
+
+#[test]
+fn rounding_to_a_voxel_precision_is_greedys_wp() {
+    // Oblique, anisotropic grid: the rounding is in voxel units, not mm.
+    let g = oblique_grid([9, 8, 7]);
+    let f = DisplacementField::from_fn(g.clone(), |x| 3.0 * linear_u(x));
+    let p = 0.1;
+    let r = f.rounded_in_voxels(p);
+    let to_voxels = g.linear().try_inverse().unwrap();
+    let mut changed = 0;
+    for (a, b) in f.data().iter().zip(r.data()) {
+        let (va, vb) = (to_voxels * a, to_voxels * b);
+        for c in 0..3 {
+            // A multiple of p voxels, the nearest one: |error| ≤ p/2.
+            let k = vb[c] / p;
+            assert!((k - k.round()).abs() < 1e-9, "component {} is {k} × p", vb[c]);
+            assert!((vb[c] - va[c]).abs() <= p / 2.0 + 1e-12, "{} → {}", va[c], vb[c]);
+            changed += usize::from(vb[c] != va[c]);
+        }
+    }
+    assert!(changed > 0);
+    // Greedy rounds half up: 0.05 voxel → 0.1, −0.05 → 0.
+    let one = Geometry::new([1, 1, 1], [2.0; 3], [0.0; 3]).unwrap();
+    let half = DisplacementField::from_vec(one, vec![Vector3::new(0.1, -0.1, 0.29)]).unwrap().rounded_in_voxels(0.1);
+    let v = half.data()[0] / 2.0;
+    assert!((v - Vector3::new(0.1, 0.0, 0.1)).norm() < 1e-12, "{v}");
+    assert_eq!(f.rounded_in_voxels(0.0), f);
+}
