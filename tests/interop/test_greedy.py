@@ -29,13 +29,15 @@ def mesh_points(path):
 
 @pytest.fixture(scope="module")
 def pair(tav_case, tmp_path_factory):
-    """Our affine + deformable registration of the phantom's open frame to its closed frame."""
+    """Our affine + deformable registration of the phantom's open frame to its closed frame
+    (warps written exact, `-wp 0`: Greedy's default rounding to 0.1 voxel would add up to
+    0.05 voxel per component to the inverse-consistency check)."""
     out = tmp_path_factory.mktemp("ours")
     fixed, moving = tav_case / "closed.nii.gz", tav_case / "open.nii.gz"
     run("greedy", "-d", "3", "-a", "-dof", "12", "-ia-image-centers", "-n", "30x20", "-m", "NCC", "2x2x2",
         "-i", fixed, moving, "-o", out / "affine.mat")
     run("greedy", "-d", "3", "-n", "30x20", "-m", "NCC", "2x2x2", "-svlb", "-i", fixed, moving,
-        "-it", out / "affine.mat", "-o", out / "warp.nii.gz", "-oinv", out / "warp_inv.nii.gz")
+        "-it", out / "affine.mat", "-o", out / "warp.nii.gz", "-oinv", out / "warp_inv.nii.gz", "-wp", "0")
     return fixed, moving, out
 
 
@@ -106,3 +108,23 @@ def test_inverse_warp_brings_points_back(pair, tmp_path):
     greedy(f"-d 3 -rf {fixed} -rs {forward} {tmp_path / 'back.vtk'} -r {out / 'affine.mat'},-1 {out / 'warp_inv.nii.gz'}")
     err = np.linalg.norm(mesh_points(tmp_path / "back.vtk") - mesh_points(mesh), axis=1)
     assert err.mean() < 0.05 and err.max() < 0.5, (err.mean(), err.max())
+
+
+def test_warps_are_written_rounded_to_greedys_default_precision(pair, tmp_path):
+    """Without -wp, the warp is written as Greedy writes it: each displacement component,
+    in voxels of the fixed grid, rounded to a multiple of 0.1 (GREEDY_NOTES §1.9)."""
+    fixed, moving, out = pair
+    run("greedy", "-d", "3", "-n", "30x20", "-m", "NCC", "2x2x2", "-svlb", "-i", fixed, moving,
+        "-it", out / "affine.mat", "-o", tmp_path / "rounded.nii.gz")
+
+    def voxel_displacements(path):
+        img = nib.load(str(path))
+        lps = np.asarray(img.dataobj).astype(np.float64).reshape(-1, 3)
+        ras = lps * np.array([-1.0, -1.0, 1.0])
+        return ras @ np.linalg.inv(img.affine[:3, :3]).T
+
+    rounded, exact = voxel_displacements(tmp_path / "rounded.nii.gz"), voxel_displacements(out / "warp.nii.gz")
+    steps = rounded / 0.1
+    assert np.abs(steps - np.round(steps)).max() < 1e-3
+    assert np.abs(rounded - exact).max() <= 0.05 + 1e-4
+    assert np.abs(rounded - exact).max() > 0.01
