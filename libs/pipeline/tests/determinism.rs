@@ -10,7 +10,9 @@ use vt_phantom::{Age, ValveType};
 #[test]
 fn the_same_case_twice_gives_identical_numbers() {
     let (_dir, case) = make_case(ValveType::Tav, Age::Adult, Modality::Tee, 5);
-    let params = quick_params();
+    // The paper's registration settings: with the quick 30x15 iterations this small phantom's
+    // tracking loses its leaflets since the engine smooths the field as Greedy does.
+    let params = test_params();
     let run = |threads: usize| {
         let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
         pool.install(|| vt_pipeline::run_case(&case, &params, &vt_observe::Silent).unwrap())
