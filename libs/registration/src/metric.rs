@@ -82,6 +82,7 @@ pub(crate) struct MetricScratch {
     fixed_windows: Option<FixedWindows>,
 }
 
+/// Per voxel, the sums [Σf, Σf²] of the fixed image over the (2r+1)³ window centred there.
 #[derive(Debug)]
 struct FixedWindows {
     radius: [usize; 3],
