@@ -98,11 +98,21 @@ pub fn deformable(
     };
     let result = vt_registration::register_deformable(&inputs, params, observer)
         .with_context(|| format!("deformable registration of {} to {}", moving.display(), fixed.display()))?;
-    vt_transform::write_warp(outputs.warp, &result.warp.rounded_in_voxels(outputs.precision))?;
+    write_warp(outputs.warp, &result.warp, outputs.precision)?;
     if let Some(path) = outputs.inverse {
-        vt_transform::write_warp(path, &result.inverse_warp()?.rounded_in_voxels(outputs.precision))?;
+        write_warp(path, &result.inverse_warp()?, outputs.precision)?;
     }
     Ok(result.warp)
+}
+
+/// Writes `field`, rounded to `precision` voxels when that is positive (no copy otherwise).
+fn write_warp(path: &Path, field: &DisplacementField, precision: f64) -> Result<()> {
+    if precision > 0.0 {
+        vt_transform::write_warp(path, &field.rounded_in_voxels(precision))?;
+    } else {
+        vt_transform::write_warp(path, field)?;
+    }
+    Ok(())
 }
 
 fn sigma(s: SigmaArg) -> Sigma {

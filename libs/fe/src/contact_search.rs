@@ -144,12 +144,7 @@ impl ContactGeometry {
                 list
             })
             .collect();
-        let mut excluded_start = Vec::with_capacity(n + 1);
-        excluded_start.push(0);
-        for list in &lists {
-            excluded_start.push(excluded_start.last().copied().unwrap_or(0) + list.len());
-        }
-        let excluded = lists.concat();
+        let (excluded_start, excluded) = compressed_rows(&lists);
         ContactGeometry {
             triangles,
             leaflet,
@@ -197,12 +192,18 @@ fn search(geometry: &ContactGeometry, x: &[Vector3<f64>], radius: f64) -> Verlet
             found
         })
         .collect();
-    let mut start = Vec::with_capacity(x.len() + 1);
+    let (start, pairs) = compressed_rows(&per_vertex);
+    VerletList { last_use: 0, positions: x.to_vec(), radius, start, pairs }
+}
+
+/// Per-vertex lists as compressed rows: the items of vertex v are `items[start[v]..start[v + 1]]`.
+fn compressed_rows<T: Clone>(lists: &[Vec<T>]) -> (Vec<usize>, Vec<T>) {
+    let mut start = Vec::with_capacity(lists.len() + 1);
     start.push(0);
-    for found in &per_vertex {
-        start.push(start.last().copied().unwrap_or(0) + found.len());
+    for list in lists {
+        start.push(start[start.len() - 1] + list.len());
     }
-    VerletList { last_use: 0, positions: x.to_vec(), radius, start, pairs: per_vertex.concat() }
+    (start, lists.concat())
 }
 
 /// The admissible pairs within `radius` of `positions` (a search result kept for reuse).

@@ -243,11 +243,7 @@ impl System {
         if self.regularise {
             // Indefinite tangent (compressed, wrinkling membranes): K + μ diag|K| with growing μ
             // is positive definite and gives a descent direction (a modified Newton step).
-            let col_ptr = self.pattern.col_ptr();
-            let row_idx = self.pattern.row_idx();
-            let diagonal: Vec<usize> = (0..self.free_count)
-                .filter_map(|c| row_idx[col_ptr[c]..col_ptr[c + 1]].binary_search(&c).ok().map(|k| col_ptr[c] + k))
-                .collect();
+            let diagonal = self.diagonal_positions();
             for shift in [1e-3, 1e-2, 1e-1, 1.0] {
                 let mut shifted = values.to_vec();
                 for &k in &diagonal {
@@ -399,16 +395,22 @@ impl System {
         r
     }
 
+    /// The value index of the diagonal entry of free column `c`, if the pattern has it.
+    fn diagonal_index(&self, c: usize) -> Option<usize> {
+        let (col_ptr, row_idx) = (self.pattern.col_ptr(), self.pattern.row_idx());
+        row_idx[col_ptr[c]..col_ptr[c + 1]].binary_search(&c).ok().map(|k| col_ptr[c] + k)
+    }
+
+    /// The value indices of all diagonal entries present, in column order.
+    fn diagonal_positions(&self) -> Vec<usize> {
+        (0..self.free_count).filter_map(|c| self.diagonal_index(c)).collect()
+    }
+
     /// Adds `diag(global DOF)` to the diagonal entries of the tangent values.
     pub fn add_diagonal(&self, values: &mut [f64], diag: impl Fn(usize) -> f64) {
-        let col_ptr = self.pattern.col_ptr();
-        let row_idx = self.pattern.row_idx();
         for (g, &f) in self.dof_to_free.iter().enumerate() {
-            if f != NONE {
-                let c = f as usize;
-                if let Ok(k) = row_idx[col_ptr[c]..col_ptr[c + 1]].binary_search(&c) {
-                    values[col_ptr[c] + k] += diag(g);
-                }
+            if let Some(k) = (f != NONE).then(|| self.diagonal_index(f as usize)).flatten() {
+                values[k] += diag(g);
             }
         }
     }
@@ -525,9 +527,8 @@ mod tests {
         let mut system = System::new(&model, &fixed).unwrap();
         let mut values = model.assemble(&mut system, &x, 0.0, true).unwrap().values.unwrap();
         let n = system.free_count;
-        let (col_ptr, row_idx) = (system.pattern.col_ptr().to_vec(), system.pattern.row_idx().to_vec());
-        let diagonal: Vec<usize> =
-            (0..n).map(|c| col_ptr[c] + row_idx[col_ptr[c]..col_ptr[c + 1]].binary_search(&c).unwrap()).collect();
+        let diagonal = system.diagonal_positions();
+        assert_eq!(diagonal.len(), n);
         let sigma = diagonal.iter().map(|&k| values[k]).sum::<f64>() / n as f64 / 3.0;
         diagonal.iter().for_each(|&k| values[k] -= sigma);
         let truth: Vec<f64> = (0..n).map(|i| ((i * 7919) % 101) as f64 / 50.0 - 1.0).collect();

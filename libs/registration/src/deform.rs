@@ -160,6 +160,13 @@ impl Displacement<'_> {
     }
 }
 
+/// Whether the cost pass reads each voxel's displacement exactly once (a sample metric
+/// without masks), so that doing the last squaring there saves a field instead of repeating
+/// a gather: the masks' weights and MI's two passes read it again.
+fn reads_displacement_once(level: &DeformLevel, params: &DeformableParams) -> bool {
+    matches!(params.metric.kind(), MetricKind::Samples(_)) && level.fixed_mask.is_none() && level.moving_mask.is_none()
+}
+
 /// The 0/1 weight of every fixed voxel: inside the fixed mask and mapped inside the moving
 /// mask (`None` without masks).
 fn voxel_weights(level: &DeformLevel, phi: Displacement) -> Option<Vec<f64>> {
@@ -199,7 +206,7 @@ struct Scratch {
     update: Field,
     /// The unsmoothed new field u1; before that, the second buffer of the squarings.
     next: Field,
-    /// The squarings of exp(root) but the last (see `Displacement::SquareOf`).
+    /// exp(root), or its squarings but the last (see `Displacement::SquareOf`).
     exp: Field,
 }
 
@@ -344,10 +351,11 @@ pub fn register_deformable(
             let cost = if params.mode == DeformableMode::Greedy || params.exp_steps == 0 {
                 cost_and_force(&level, Displacement::Field(&u), params, &mut scratch)
             } else {
-                // All squarings but the last; the cost pass does the last one on the fly.
+                let fuse = reads_displacement_once(&level, params);
                 let mut w = std::mem::take(&mut scratch.exp);
-                exp_root_into(&u, level.geometry.dims, params.exp_steps - 1, &mut w, &mut scratch.next);
-                let cost = cost_and_force(&level, Displacement::SquareOf(&w), params, &mut scratch);
+                exp_root_into(&u, level.geometry.dims, params.exp_steps - u32::from(fuse), &mut w, &mut scratch.next);
+                let phi = if fuse { Displacement::SquareOf(&w) } else { Displacement::Field(&w) };
+                let cost = cost_and_force(&level, phi, params, &mut scratch);
                 scratch.exp = w;
                 cost
             };

@@ -214,20 +214,20 @@ pub(crate) fn box_sum_z_slice(planar: &[f64], dims: [usize; 3], rz: usize, k: us
 }
 
 /// Box sums over the (2r+1)³ window centred at each voxel of `K` channels at once,
-/// truncated (zero-padded) at the border: [`box_sums_xy_into`], then [`box_sum_z_slice`]
-/// per slice.
-#[cfg(test)]
+/// truncated (zero-padded) at the border: [`box_sums_xy_into`] (into `planar`, a buffer the
+/// caller keeps), then [`box_sum_z_slice`] per slice.
 pub(crate) fn box_sums<const K: usize>(
     dims: [usize; 3],
     r: [usize; 3],
     value: impl Fn(usize) -> [f64; K] + Sync,
+    planar: &mut Vec<f64>,
 ) -> Vec<[f64; K]> {
-    let mut planar = Vec::new();
-    box_sums_xy_into(dims, r, value, &mut planar);
+    box_sums_xy_into(dims, r, value, planar);
+    let planar = &*planar;
     let mut out = vec![[0.0; K]; planar.len() / K];
     out.par_chunks_mut(dims[0] * dims[1])
         .enumerate()
-        .for_each(|(k, o)| box_sum_z_slice(&planar, dims, r[2], k, o.as_flattened_mut()));
+        .for_each(|(k, o)| box_sum_z_slice(planar, dims, r[2], k, o.as_flattened_mut()));
     out
 }
 
@@ -378,7 +378,7 @@ mod tests {
         let dims = [7, 6, 5];
         let data: Vec<f64> = (0..210).map(|n| ((n * 37) % 11) as f64 - 4.0).collect();
         let r = [2, 1, 3];
-        let got = box_sums(dims, r, |n| [data[n], data[n] * data[n]]);
+        let got = box_sums(dims, r, |n| [data[n], data[n] * data[n]], &mut Vec::new());
         for (n, got_n) in got.iter().enumerate() {
             let c = ijk(dims, n);
             let mut want = [0.0; 2];
@@ -391,7 +391,7 @@ mod tests {
             }
             assert_eq!(*got_n, want, "voxel {c:?}");
         }
-        let flat = box_sums(dims, [1, 0, 0], |n| [data[n]]);
+        let flat = box_sums(dims, [1, 0, 0], |n| [data[n]], &mut Vec::new());
         assert_eq!(flat[index(dims, 3, 2, 1)][0], (2..=4).map(|i| data[index(dims, i, 2, 1)]).sum::<f64>());
     }
 

@@ -8,7 +8,7 @@
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use crate::grid::{box_sum_z_slice, box_sums_xy_into, ordered_sum};
+use crate::grid::{box_sum_z_slice, box_sums, box_sums_xy_into, ordered_sum};
 use crate::mutual_info::Flavor;
 
 /// The similarity metric.
@@ -86,21 +86,7 @@ pub(crate) struct MetricScratch {
 #[derive(Debug)]
 struct FixedWindows {
     radius: [usize; 3],
-    len: usize,
     sums: Vec<[f64; 2]>,
-}
-
-impl FixedWindows {
-    fn new(dims: [usize; 3], f: &[f64], radius: [usize; 3], planar: &mut Vec<f64>) -> FixedWindows {
-        box_sums_xy_into(dims, radius, |n| [f[n], f[n] * f[n]], planar);
-        let slice = dims[0] * dims[1];
-        let mut sums = vec![[0.0; 2]; f.len()];
-        let planar = &*planar;
-        sums.par_chunks_mut(slice)
-            .enumerate()
-            .for_each(|(k, out)| box_sum_z_slice(planar, dims, radius[2], k, out.as_flattened_mut()));
-        FixedWindows { radius, len: f.len(), sums }
-    }
 }
 
 impl MetricScratch {
@@ -180,8 +166,8 @@ fn ncc(
     let n_win = radius.iter().map(|r| (2 * r + 1) as f64).product::<f64>();
     let MetricScratch { sums, coefficients, fixed_windows } = scratch;
     let windows = match fixed_windows.take() {
-        Some(w) if w.radius == radius && w.len == len => w,
-        _ => FixedWindows::new(dims, f, radius, sums),
+        Some(w) if w.radius == radius && w.sums.len() == len => w,
+        _ => FixedWindows { radius, sums: box_sums(dims, radius, |n| [f[n], f[n] * f[n]], sums) },
     };
     let fixed_sums = &*fixed_windows.insert(windows).sums;
     box_sums_xy_into(dims, radius, |n| [m[n], m[n] * m[n], f[n] * m[n]], sums);
