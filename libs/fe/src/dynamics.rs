@@ -13,8 +13,9 @@ use nalgebra::Vector3;
 
 use vt_observe::{Observer, Stage};
 
+use crate::motion_extension::MotionExtension;
 use crate::statics::Constraints;
-use crate::system::{norm, Assembled, System};
+use crate::system::{dot, norm, Assembled, System};
 use crate::{FeError, ShellModel};
 
 /// Time integration scheme.
@@ -171,7 +172,8 @@ pub const DYNAMICS_STAGE: &str = "fe dynamics";
 /// `"step residual"` [N] (iteration = the step number, from 1); after every Newton iteration
 /// the value `"residual"` [N] (iteration = the running Newton iteration count over the run,
 /// rejected attempts included) for convergence curves; a `Note` for every cut-back; at the end
-/// `"factorisations"` and `"linear solve seconds"` (wall time, for profiling).
+/// `"factorisations"`, `"krylov iterations"` (GMRES, see `System::factorize`) and
+/// `"linear solve seconds"` (wall time, for profiling).
 pub fn solve_dynamic(
     model: &ShellModel,
     loads: &DynamicLoads,
@@ -232,6 +234,7 @@ fn run(
     let mut system = System::new(model, &fixed)?;
     system.regularise = true;
     let mass = lumped_masses(model, settings.density);
+    let extension = MotionExtension::new(model, &constraints.fixed)?;
     let v0 = match initial_velocity {
         Some(v) if v.len() == n => v.to_vec(),
         Some(v) => return Err(FeError::Settings(format!("{} initial velocities for {n} vertices", v.len()))),
@@ -243,34 +246,46 @@ fn run(
     let mut gap_limit = model.penetration_limit();
     while time < settings.end_time * (1.0 - 1e-12) {
         let step = dt.min(settings.end_time - time);
-        let advanced =
-            advance(model, &mut system, &mass, loads, constraints, settings, &k, &state, time, step, &mut monitor)
-                .and_then(|result| match gap_limit {
-                    Some((tolerance, limit)) => {
-                        match model.contact_violation(&result.state.x, &system.dof_to_free, limit) {
-                            // The generalised-α contact acts at the mid-point, so the end of a fast
-                            // step can overshoot: retry smaller. When the smallest steps still end
-                            // inside (the prescribed motion or the pressure drives the pair closer
-                            // than the penalty holds), accept it, say so, and guard the new distance.
-                            Some(gap) if retries < settings.max_retries && dt * 0.5 >= settings.min_step => Err((
-                                result.residual,
-                                step,
-                                format!("end-of-step contact gap {gap:.4} mm: the step overshoots"),
-                            )),
-                            Some(gap) => {
-                                stage.note(&format!(
+        let advanced = advance(
+            model,
+            &mut system,
+            &mass,
+            &extension,
+            loads,
+            constraints,
+            settings,
+            &k,
+            &state,
+            time,
+            step,
+            &mut monitor,
+        )
+        .and_then(|result| match gap_limit {
+            Some((tolerance, limit)) => {
+                match model.contact_violation(&result.state.x, &system.dof_to_free, limit) {
+                    // The generalised-α contact acts at the mid-point, so the end of a fast
+                    // step can overshoot: retry smaller. When the smallest steps still end
+                    // inside (the prescribed motion or the pressure drives the pair closer
+                    // than the penalty holds), accept it, say so, and guard the new distance.
+                    Some(gap) if retries < settings.max_retries && dt * 0.5 >= settings.min_step => Err((
+                        result.residual,
+                        step,
+                        format!("end-of-step contact gap {gap:.4} mm: the step overshoots"),
+                    )),
+                    Some(gap) => {
+                        stage.note(&format!(
                             "t = {:.6} s: contact gap {gap:.4} mm stays below {limit:.4} mm at Δt = {step:.3e} s; \
                              accepted (the reported minimum gap shows it)",
                             time + step
                         ));
-                                gap_limit = Some((tolerance, (1.0 - tolerance) * gap));
-                                Ok(result)
-                            }
-                            None => Ok(result),
-                        }
+                        gap_limit = Some((tolerance, (1.0 - tolerance) * gap));
+                        Ok(result)
                     }
                     None => Ok(result),
-                });
+                }
+            }
+            None => Ok(result),
+        });
         match advanced {
             Ok(result) => {
                 time += step;
@@ -331,6 +346,7 @@ fn run(
 fn report_solver(stage: &Stage, system: &System, steps: usize) {
     stage.value("linear solve seconds", steps as u64, system.solve_seconds);
     stage.value("factorisations", steps as u64, system.factorizations as f64);
+    stage.value("krylov iterations", steps as u64, system.krylov_iterations as f64);
 }
 
 /// One time step: Newton on the positions at t + Δt. Returns the new state, the iterations
@@ -345,6 +361,7 @@ fn advance(
     model: &ShellModel,
     system: &mut System,
     mass: &[f64],
+    extension: &MotionExtension,
     loads: &DynamicLoads,
     constraints: &Constraints,
     settings: &DynamicSettings,
@@ -359,8 +376,9 @@ fn advance(
     let pressure = (loads.pressure)(time + k.alpha_f * dt);
     let predictor: Vec<Vector3<f64>> =
         (0..n).map(|i| s.x[i] + s.v[i] * dt + s.a[i] * (dt * dt * (0.5 - k.beta))).collect();
-    // Initial guess: prescribed positions at t + Δt, free DOFs moved at constant velocity as
-    // far as the contact step limiter allows (the guess must not carry a surface through another).
+    // Initial guess: prescribed positions at t + Δt, free DOFs moved at constant velocity plus
+    // the harmonic extension of the prescribed motion beyond it (see `motion_extension`), as far
+    // as the contact step limiter allows (the guess must not carry a surface through another).
     let mut y = s.x.clone();
     for (v, fixed) in constraints.fixed.iter().enumerate() {
         if fixed.iter().any(|&f| f) {
@@ -374,12 +392,14 @@ fn advance(
     let mid_point = |y: &[Vector3<f64>]| -> Vec<Vector3<f64>> {
         (0..n).map(|i| s.x[i] * (1.0 - k.alpha_f) + y[i] * k.alpha_f).collect()
     };
+    let beyond_coasting: Vec<Vector3<f64>> = (0..n).map(|v| y[v] - s.x[v] - s.v[v] * dt).collect();
+    let spread = extension.extend(&beyond_coasting);
     let coasting: Vec<f64> = system
         .dof_to_free
         .iter()
         .enumerate()
         .filter(|(_, &f)| f != u32::MAX)
-        .map(|(g, _)| s.v[g / 3][g % 3] * dt)
+        .map(|(g, _)| s.v[g / 3][g % 3] * dt + spread[g / 3][g % 3])
         .collect();
     let fraction = model.contact_step_limit(system, &mid_point(&y), &coasting, k.alpha_f);
     system.add_free(&mut y, &coasting, fraction);
@@ -445,7 +465,7 @@ fn advance(
         // contracts the residual well; a fresh tangent is formed when it does not.
         let fresh = current.values.is_some();
         if let Some(tangent) = current.values.take() {
-            system.factorize(&tangent).map_err(|e| (r, f64::NAN, e.to_string()))?;
+            system.factorize(tangent).map_err(|e| (r, f64::NAN, e.to_string()))?;
             reforms += 1;
         }
         let mut d: Vec<f64> = current.residual.iter().map(|v| -v).collect();
@@ -498,8 +518,4 @@ fn advance(
         }
     }
     Err((f64::NAN, f64::NAN, format!("no convergence in {} iterations", settings.max_iterations)))
-}
-
-fn dot(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| x * y).sum()
 }

@@ -46,6 +46,7 @@ pub(crate) mod hyperdual;
 pub mod material;
 pub mod membrane;
 pub mod model;
+mod motion_extension;
 pub mod pressure;
 pub mod statics;
 mod system;

@@ -70,7 +70,7 @@ pub(crate) struct Face {
 }
 
 /// Per-face contribution: internal minus external force over the 6-slot stencil (slots
-/// without a vertex are zero). The symmetric 18×18 tangents are written into a separate
+/// without a vertex are zero). The 18×18 tangents (exact: non-symmetric with pressure) are written into a separate
 /// buffer that is reused between evaluations (they are large: no copies, no allocation).
 #[derive(Debug, Clone)]
 pub(crate) struct FaceTerms {
@@ -350,9 +350,9 @@ impl ShellModel {
         let mut tangent = tangent;
         if let Some(k) = tangent.as_mut() {
             k.fill(0.0);
-            let kp = pressure_stiffness(pressure, &tri);
-            let sym = mem.hessian.unwrap_or_default() - (kp + kp.transpose()) * 0.5;
-            k.fixed_view_mut::<9, 9>(0, 0).copy_from(&sym);
+            // The exact (non-symmetric) load stiffness: see `System::factorize` for how it is solved.
+            let exact = mem.hessian.unwrap_or_default() - pressure_stiffness(pressure, &tri);
+            k.fixed_view_mut::<9, 9>(0, 0).copy_from(&exact);
         }
         if let Some(bending) = &face.bending {
             let xs: [Vector3<f64>; 6] = std::array::from_fn(|s| x[face.stencil[s].unwrap_or(0)]);

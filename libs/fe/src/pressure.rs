@@ -4,8 +4,10 @@
 //! the pressure p acts on that side, so the force −p n dA lumps to f_a = −(p/6) N on each
 //! vertex (exact for a uniform load on a linear triangle). Its load stiffness
 //! ∂f_a/∂x_b = −(p/6) ∂N/∂x_b with ∂N/∂x1 = [x3 − x2]×, ∂N/∂x2 = [x1 − x3]×, ∂N/∂x3 = [x2 − x1]×
-//! is not symmetric per element; the solver uses its symmetric part (as FEBio does by
-//! default), which is exact for the assembled load on a surface with a fixed boundary.
+//! is not symmetric per element. Assembled over a surface it is symmetric except along free
+//! edges, where the load is not conservative; FEBio keeps only the symmetric part (and Newton
+//! then converges linearly: 8 iterations per step of a held closed valve against 2), valvetrack
+//! keeps it whole (see `System::factorize`).
 
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 

@@ -268,7 +268,7 @@ fn newton(
         }
         let values = assembled.values.ok_or_else(|| fail(r, last_step, "tangent missing".into()))?;
         let mut d: Vec<f64> = assembled.residual.iter().map(|v| -v).collect();
-        system.solve(&values, &mut d).map_err(|e| fail(r, last_step, e.to_string()))?;
+        system.solve(values, &mut d).map_err(|e| fail(r, last_step, e.to_string()))?;
         last_step = norm(&d);
         let displacement: f64 = x.iter().zip(&model.reference).map(|(a, b)| (a - b).norm_squared()).sum::<f64>().sqrt();
         if last_step <= settings.displacement_tolerance * displacement && r <= 1e-4 * r_first {

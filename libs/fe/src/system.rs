@@ -49,6 +49,21 @@ struct LbltFactor {
     tangent: Vec<f64>,
 }
 
+/// The tangent the solves are for: its exact values, and whether they are symmetric.
+struct Tangent {
+    values: Vec<f64>,
+    symmetric: bool,
+}
+
+/// GMRES stops when the residual of K d = b is below this fraction of ‖b‖ (an inexact Newton
+/// step whose error is far below the nonlinear tolerances).
+const KRYLOV_TOLERANCE: f64 = 1e-6;
+const KRYLOV_RESTART: usize = 20;
+/// The most GMRES iterations (the factor differs from the tangent only by its antisymmetric
+/// pressure part: 2–10 iterations in the closure benchmark), after which the best iterate is
+/// used.
+const KRYLOV_LIMIT: usize = 100;
+
 /// Free/fixed DOF numbering and the sparse pattern of the reduced tangent (both triangles).
 pub(crate) struct System {
     /// Free equation number of each global DOF (3 per vertex), `NONE` when fixed.
@@ -57,11 +72,18 @@ pub(crate) struct System {
     pattern: SymbolicSparseColMat<usize>,
     /// Per face, the CSC value index of each (i, j) pair of its 18 stencil DOFs.
     positions: Vec<[u32; 324]>,
+    /// Per value index, the index of the transposed entry (the pattern is structurally symmetric).
+    transpose: Vec<u32>,
     lu: Option<SymbolicLu<usize>>,
     /// Supernodal symbolic factor (ordering and pattern of L) for LLᵀ and LBLᵀ.
     cholesky: Option<SymbolicCholesky<usize>>,
-    /// The last numeric factor (kept for modified-Newton iterations).
+    /// The last numeric factor (kept for modified-Newton iterations) and the tangent it is for.
     factor: Option<Factor>,
+    /// The diagonal shift (per free DOF) the factor carries: it factors S + diag(shift).
+    factor_shift: Vec<f64>,
+    tangent: Option<Tangent>,
+    /// GMRES iterations so far (one preconditioner solve each).
+    pub krylov_iterations: usize,
     /// Wall time spent in factorisations and solves [s] (reported, never used in a result).
     pub solve_seconds: f64,
     /// Numeric factorisations so far.
@@ -106,15 +128,19 @@ impl System {
                 free_count += 1;
             }
         }
-        let (pattern, positions) = build_pattern(model, &dof_to_free, free_count, &BTreeSet::new());
+        let (pattern, positions, transpose) = build_pattern(model, &dof_to_free, free_count, &BTreeSet::new());
         Ok(System {
             dof_to_free,
             free_count,
             pattern,
             positions,
+            transpose,
             lu: None,
             cholesky: None,
             factor: None,
+            factor_shift: Vec::new(),
+            tangent: None,
+            krylov_iterations: 0,
             tangents: Vec::new(),
             solve_seconds: 0.0,
             factorizations: 0,
@@ -143,9 +169,11 @@ impl System {
             }
         }
         if changed {
-            let (pattern, positions) = build_pattern(model, &self.dof_to_free, self.free_count, &self.couplings);
+            let (pattern, positions, transpose) =
+                build_pattern(model, &self.dof_to_free, self.free_count, &self.couplings);
             self.pattern = pattern;
             self.positions = positions;
+            self.transpose = transpose;
             self.lu = None;
             self.cholesky = None;
         }
@@ -216,27 +244,40 @@ impl System {
         Assembled { energy, residual, magnitude, values }
     }
 
-    /// Solves K d = rhs (in place) with sparse Cholesky, falling back to a symmetric
-    /// indefinite factor (LBLᵀ, or LU) when K is not positive definite (buckled or
-    /// compressed states, pressure load stiffness).
-    pub fn solve(&mut self, values: &[f64], rhs: &mut [f64]) -> Result<(), FeError> {
+    /// Solves K d = rhs (in place); see [`System::factorize`].
+    pub fn solve(&mut self, values: Vec<f64>, rhs: &mut [f64]) -> Result<(), FeError> {
         self.factorize(values)?;
         self.solve_factored(rhs)
     }
 
-    /// Factorises K (numeric only; the symbolic factor is kept per sparsity pattern) and keeps
-    /// the factor for [`System::solve_factored`], also across later pattern changes.
-    pub fn factorize(&mut self, values: &[f64]) -> Result<(), FeError> {
+    /// Factorises the tangent K (numeric only; the symbolic factor is kept per sparsity
+    /// pattern) and keeps it for [`System::solve_factored`], also across later pattern changes.
+    ///
+    /// The symmetric part S = (K + Kᵀ)/2 is factorised by sparse Cholesky, falling back to a
+    /// diagonally shifted S and then to a symmetric indefinite factor (LBLᵀ, or LU) when S is not
+    /// positive definite (buckled or compressed states, pressure load stiffness). When K is not
+    /// symmetric (follower pressure on a surface with free edges) the solves run GMRES on K
+    /// plus the factor's shift, with the factor as the preconditioner: the Newton step is the
+    /// exact one, which converges quadratically where the symmetric part alone converges
+    /// linearly (a held closed valve: 2 iterations per step against 8).
+    pub fn factorize(&mut self, tangent: Vec<f64>) -> Result<(), FeError> {
         let start = std::time::Instant::now();
-        let result = self.factorize_timed(values);
+        let symmetric = (0..tangent.len()).all(|k| tangent[k] == tangent[self.transpose[k] as usize]);
+        self.tangent = Some(Tangent { values: tangent, symmetric });
+        let result = self.factorize_timed();
         self.solve_seconds += start.elapsed().as_secs_f64();
         self.factorizations += 1;
         result
     }
 
-    fn factorize_timed(&mut self, values: &[f64]) -> Result<(), FeError> {
+    fn factorize_timed(&mut self) -> Result<(), FeError> {
         self.factor = None;
-        if let Some(l) = self.factorize_llt(values)? {
+        let tangent =
+            &self.tangent.as_ref().ok_or_else(|| FeError::LinearSolve("no tangent to factorise".into()))?.values;
+        let values: Vec<f64> =
+            (0..tangent.len()).map(|k| 0.5 * (tangent[k] + tangent[self.transpose[k] as usize])).collect();
+        self.factor_shift = vec![0.0; self.free_count];
+        if let Some(l) = self.factorize_llt(&values)? {
             self.factor = Some(Factor::Llt(l));
             return Ok(());
         }
@@ -245,19 +286,22 @@ impl System {
             // is positive definite and gives a descent direction (a modified Newton step).
             let diagonal = self.diagonal_positions();
             for shift in [1e-3, 1e-2, 1e-1, 1.0] {
-                let mut shifted = values.to_vec();
-                for &k in &diagonal {
+                let mut shifted = values.clone();
+                for &(_, k) in &diagonal {
                     shifted[k] += shift * values[k].abs();
                 }
                 if let Some(l) = self.factorize_llt(&shifted)? {
                     self.factor = Some(Factor::Llt(l));
+                    for &(c, k) in &diagonal {
+                        self.factor_shift[c] = shift * values[k].abs();
+                    }
                     return Ok(());
                 }
             }
         }
         // Symmetric indefinite: Bunch–Kaufman LBLᵀ costs about a Cholesky (0.2 s at 13.5k DOF)
         // where faer's sparse LU of the same matrix takes 0.8 s and gives the same solution.
-        self.factor = Some(Factor::Lblt(Box::new(self.factorize_lblt(values)?)));
+        self.factor = Some(Factor::Lblt(Box::new(self.factorize_lblt(&values)?)));
         Ok(())
     }
 
@@ -320,15 +364,109 @@ impl System {
         Ok(factor)
     }
 
-    /// Solves with the last factor of [`System::factorize`] (in place).
+    /// Solves K d = rhs (in place) for the tangent K of the last [`System::factorize`]:
+    /// directly with its factor when K is symmetric, else by GMRES.
     pub fn solve_factored(&mut self, rhs: &mut [f64]) -> Result<(), FeError> {
         let start = std::time::Instant::now();
-        let result = self.solve_factored_timed(rhs);
+        let result = match &self.tangent {
+            Some(t) if t.symmetric => self.solve_with_factor(rhs),
+            Some(_) => self.gmres(rhs),
+            None => Err(FeError::LinearSolve("no factorised tangent".into())),
+        };
         self.solve_seconds += start.elapsed().as_secs_f64();
         result
     }
 
-    fn solve_factored_timed(&mut self, rhs: &mut [f64]) -> Result<(), FeError> {
+    /// Right-preconditioned restarted GMRES on the [`Operator`] (in place; `rhs` becomes the
+    /// solution). Each iteration applies the factor once; the iterate minimises the residual
+    /// over its Krylov space, so even when the limit stops it early it is at least as good as
+    /// the preconditioner's own solve (the first iterate).
+    fn gmres(&mut self, rhs: &mut [f64]) -> Result<(), FeError> {
+        let n = self.free_count;
+        let b = rhs.to_vec();
+        let b_norm = norm(&b);
+        let mut x = vec![0.0; n];
+        rhs.fill(0.0);
+        if b_norm == 0.0 {
+            return Ok(());
+        }
+        let mut iterations = 0;
+        let mut r = b.clone();
+        loop {
+            let beta = norm(&r);
+            if beta <= KRYLOV_TOLERANCE * b_norm || iterations >= KRYLOV_LIMIT {
+                break;
+            }
+            // Arnoldi basis V, preconditioned directions Z = F⁻¹V, Hessenberg H reduced to R by
+            // Givens rotations (cs, sn); g the rotated right-hand side β e₁.
+            let mut basis: Vec<Vec<f64>> = vec![r.iter().map(|v| v / beta).collect()];
+            let mut directions: Vec<Vec<f64>> = Vec::new();
+            let mut h: Vec<Vec<f64>> = Vec::new();
+            let (mut cs, mut sn, mut g): (Vec<f64>, Vec<f64>, Vec<f64>) = (Vec::new(), Vec::new(), vec![beta]);
+            while directions.len() < KRYLOV_RESTART && iterations < KRYLOV_LIMIT {
+                let j = directions.len();
+                let mut z = basis[j].clone();
+                self.solve_with_factor(&mut z)?;
+                let mut w = self.apply_operator(&z);
+                let mut column = vec![0.0; j + 2];
+                for (i, v) in basis.iter().enumerate() {
+                    column[i] = dot(&w, v);
+                    w.iter_mut().zip(v).for_each(|(a, b)| *a -= column[i] * b);
+                }
+                column[j + 1] = norm(&w);
+                for i in 0..j {
+                    let (a, b) = (column[i], column[i + 1]);
+                    column[i] = cs[i] * a + sn[i] * b;
+                    column[i + 1] = -sn[i] * a + cs[i] * b;
+                }
+                let rho = column[j].hypot(column[j + 1]);
+                let (c, s) = if rho == 0.0 { (1.0, 0.0) } else { (column[j] / rho, column[j + 1] / rho) };
+                column[j] = rho;
+                let subdiagonal = std::mem::replace(&mut column[j + 1], 0.0);
+                g.push(-s * g[j]);
+                g[j] *= c;
+                cs.push(c);
+                sn.push(s);
+                h.push(column);
+                directions.push(z);
+                iterations += 1;
+                if g[j + 1].abs() <= KRYLOV_TOLERANCE * b_norm || subdiagonal == 0.0 {
+                    break;
+                }
+                basis.push(w.iter().map(|v| v / subdiagonal).collect());
+            }
+            // Back substitution R y = g, then x += Z y.
+            let m = directions.len();
+            let mut y = vec![0.0; m];
+            for i in (0..m).rev() {
+                let tail: f64 = (i + 1..m).map(|k| h[k][i] * y[k]).sum();
+                y[i] = (g[i] - tail) / h[i][i];
+            }
+            for (z, yi) in directions.iter().zip(&y) {
+                x.iter_mut().zip(z).for_each(|(a, b)| *a += yi * b);
+            }
+            let kx = self.apply_operator(&x);
+            r = b.iter().zip(&kx).map(|(b, k)| b - k).collect();
+        }
+        self.krylov_iterations += iterations;
+        rhs.copy_from_slice(&x);
+        if rhs.iter().all(|v| v.is_finite()) {
+            Ok(())
+        } else {
+            Err(FeError::LinearSolve("GMRES solution is not finite (singular tangent)".into()))
+        }
+    }
+
+    /// The product (K + diag(shift)) x of the tangent and the factor's shift.
+    fn apply_operator(&self, x: &[f64]) -> Vec<f64> {
+        let Some(tangent) = &self.tangent else { return vec![0.0; x.len()] };
+        let mut y = self.product_minus(&tangent.values, x, &vec![0.0; x.len()]);
+        y.iter_mut().zip(&self.factor_shift).zip(x).for_each(|((y, s), x)| *y += s * x);
+        y
+    }
+
+    /// Solves F x = rhs (in place) with the last factor F.
+    fn solve_with_factor(&mut self, rhs: &mut [f64]) -> Result<(), FeError> {
         use faer::linalg::solvers::Solve;
         let mut x = faer::MatMut::from_column_major_slice_mut(rhs, self.free_count, 1);
         match (&self.factor, &self.cholesky) {
@@ -379,7 +517,7 @@ impl System {
         let tangent = factor.tangent.clone();
         self.factor = Some(Factor::Lu(Box::new(self.factorize_lu(&tangent)?)));
         rhs.copy_from_slice(&b);
-        self.solve_factored_timed(rhs)
+        self.solve_with_factor(rhs)
     }
 
     /// K x − b for tangent values on the (both-triangle) pattern.
@@ -401,9 +539,9 @@ impl System {
         row_idx[col_ptr[c]..col_ptr[c + 1]].binary_search(&c).ok().map(|k| col_ptr[c] + k)
     }
 
-    /// The value indices of all diagonal entries present, in column order.
-    fn diagonal_positions(&self) -> Vec<usize> {
-        (0..self.free_count).filter_map(|c| self.diagonal_index(c)).collect()
+    /// The (column, value index) of all diagonal entries present, in column order.
+    fn diagonal_positions(&self) -> Vec<(usize, usize)> {
+        (0..self.free_count).filter_map(|c| self.diagonal_index(c).map(|k| (c, k))).collect()
     }
 
     /// Adds `diag(global DOF)` to the diagonal entries of the tangent values.
@@ -425,14 +563,14 @@ impl System {
     }
 }
 
-/// The CSC pattern of the face stencils plus the contact couplings, and the value position of
-/// every (i, j) stencil entry of every face.
+/// The CSC pattern of the face stencils plus the contact couplings, the value position of
+/// every (i, j) stencil entry of every face, and the position of every entry's transpose.
 fn build_pattern(
     model: &ShellModel,
     dof_to_free: &[u32],
     free_count: usize,
     couplings: &BTreeSet<(usize, usize)>,
-) -> (SymbolicSparseColMat<usize>, Vec<[u32; 324]>) {
+) -> (SymbolicSparseColMat<usize>, Vec<[u32; 324]>, Vec<u32>) {
     let stencil_dofs = |face: &crate::model::Face| -> [u32; 18] {
         std::array::from_fn(|k| face.stencil[k / 3].map_or(NONE, |v| dof_to_free[3 * v + k % 3]))
     };
@@ -461,6 +599,15 @@ fn build_pattern(
         col_ptr[c + 1] += col_ptr[c];
     }
     let row_idx: Vec<usize> = pairs.iter().map(|&(_, r)| r as usize).collect();
+    // Every (c, r) has its (r, c): the stencils and couplings add both.
+    let transpose = pairs
+        .iter()
+        .enumerate()
+        .map(|(own, &(c, r))| {
+            let (lo, hi) = (col_ptr[r as usize], col_ptr[r as usize + 1]);
+            row_idx[lo..hi].binary_search(&(c as usize)).map_or(own, |k| lo + k) as u32
+        })
+        .collect();
     let positions = model
         .faces
         .iter()
@@ -479,7 +626,7 @@ fn build_pattern(
             pos
         })
         .collect();
-    (SymbolicSparseColMat::new_checked(free_count, free_count, col_ptr, None, row_idx), positions)
+    (SymbolicSparseColMat::new_checked(free_count, free_count, col_ptr, None, row_idx), positions, transpose)
 }
 
 /// The symbolic factor of `pattern` (AMD ordering, supernodal), made once per pattern in `slot`.
@@ -495,6 +642,7 @@ fn symbolic_of<'a>(
         };
         let symbolic = factorize_symbolic_cholesky(pattern, Side::Lower, SymmetricOrdering::Amd, params)
             .map_err(|e| FeError::LinearSolve(format!("symbolic Cholesky: {e:?}")))?;
+
         *slot = Some(symbolic);
     }
     slot.as_ref().ok_or_else(|| FeError::LinearSolve("no symbolic Cholesky".into()))
@@ -508,6 +656,10 @@ fn workspace(size: faer::dyn_stack::StackReq) -> Result<MemBuffer, FeError> {
 /// Euclidean norm of a free-DOF vector (residuals, steps).
 pub(crate) fn norm(v: &[f64]) -> f64 {
     v.iter().map(|x| x * x).sum::<f64>().sqrt()
+}
+
+pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
 
 #[cfg(test)]
@@ -529,13 +681,82 @@ mod tests {
         let n = system.free_count;
         let diagonal = system.diagonal_positions();
         assert_eq!(diagonal.len(), n);
-        let sigma = diagonal.iter().map(|&k| values[k]).sum::<f64>() / n as f64 / 3.0;
-        diagonal.iter().for_each(|&k| values[k] -= sigma);
+        let sigma = diagonal.iter().map(|&(_, k)| values[k]).sum::<f64>() / n as f64 / 3.0;
+        diagonal.iter().for_each(|&(_, k)| values[k] -= sigma);
         let truth: Vec<f64> = (0..n).map(|i| ((i * 7919) % 101) as f64 / 50.0 - 1.0).collect();
         let mut b: Vec<f64> = system.product_minus(&values, &truth, &vec![0.0; n]);
-        system.solve(&values, &mut b).unwrap();
+        system.solve(values, &mut b).unwrap();
         assert!(matches!(system.factor, Some(Factor::Lblt(_))), "the shifted tangent is indefinite");
         let error = norm(&b.iter().zip(&truth).map(|(a, t)| a - t).collect::<Vec<_>>()) / norm(&truth);
         assert!(error < 1e-9, "relative error {error:e}");
+    }
+
+    /// A curved, stretched plate clamped along one edge (three edges free) under follower
+    /// pressure: the assembled tangent is the exact derivative of the residual (central
+    /// differences along a random direction), which its symmetric part alone is not.
+    #[test]
+    fn the_tangent_with_follower_pressure_is_the_exact_jacobian() {
+        let mesh = rectangle(6, 4, 6.0, 4.0, 0.1, true);
+        let model = ShellModel::new(&mesh, ShellSettings::default()).unwrap();
+        let x: Vec<Vector3<f64>> = model
+            .reference_positions()
+            .iter()
+            .map(|p| Vector3::new(1.05 * p.x, 0.98 * p.y + 0.02 * p.x, 0.3 * (0.5 * p.x).sin() * (0.7 * p.y).cos()))
+            .collect();
+        let fixed: Vec<bool> = x.iter().flat_map(|p| [p.x < 1e-9; 3]).collect();
+        let mut system = System::new(&model, &fixed).unwrap();
+        let pressure = 0.01;
+        let values = model.assemble(&mut system, &x, pressure, true).unwrap().values.unwrap();
+        let n = system.free_count;
+        let v: Vec<f64> = (0..n).map(|i| ((i * 7919) % 101) as f64 / 50.0 - 1.0).collect();
+        let eps = 1e-6;
+        let mut residual_at = |scale: f64| {
+            let mut y = x.clone();
+            system.add_free(&mut y, &v, scale);
+            model.assemble(&mut system, &y, pressure, false).unwrap().residual
+        };
+        let (plus, minus) = (residual_at(eps), residual_at(-eps));
+        let numeric: Vec<f64> = plus.iter().zip(&minus).map(|(a, b)| (a - b) / (2.0 * eps)).collect();
+        let relative_miss = |values: &[f64]| {
+            let kv = system.product_minus(values, &v, &vec![0.0; n]);
+            norm(&kv.iter().zip(&numeric).map(|(a, b)| a - b).collect::<Vec<_>>()) / norm(&numeric)
+        };
+        let symmetric: Vec<f64> =
+            (0..values.len()).map(|k| 0.5 * (values[k] + values[system.transpose[k] as usize])).collect();
+        let (exact, symmetric) = (relative_miss(&values), relative_miss(&symmetric));
+        assert!(exact < 1e-7, "tangent misses the Jacobian by {exact:e}");
+        assert!(symmetric > 1e3 * exact, "symmetric part misses by only {symmetric:e} (exact {exact:e})");
+    }
+
+    /// A non-symmetric tangent (the plate's, its upper triangle scaled by 1.05) is solved by
+    /// GMRES with the factor of its symmetric part to the Krylov tolerance; the factor alone
+    /// misses by far more.
+    #[test]
+    fn non_symmetric_tangents_are_solved_by_preconditioned_gmres() {
+        let mesh = rectangle(8, 6, 8.0, 6.0, 0.1, true);
+        let model = ShellModel::new(&mesh, ShellSettings::default()).unwrap();
+        let x: Vec<Vector3<f64>> = model.reference_positions().to_vec();
+        let fixed: Vec<bool> = x.iter().flat_map(|p| [p.x < 1e-9 || p.x > 8.0 - 1e-9; 3]).collect();
+        let mut system = System::new(&model, &fixed).unwrap();
+        let mut values = model.assemble(&mut system, &x, 0.0, true).unwrap().values.unwrap();
+        let (col_ptr, row_idx) = (system.pattern.col_ptr().to_vec(), system.pattern.row_idx().to_vec());
+        for c in 0..system.free_count {
+            (col_ptr[c]..col_ptr[c + 1]).filter(|&k| row_idx[k] < c).for_each(|k| values[k] *= 1.05);
+        }
+        let n = system.free_count;
+        let b: Vec<f64> = (0..n).map(|i| ((i * 7919) % 101) as f64 / 50.0 - 1.0).collect();
+        let miss = |system: &System, x: &[f64]| norm(&system.product_minus(&values, x, &b)) / norm(&b);
+        let mut x = b.clone();
+        system.solve(values.clone(), &mut x).unwrap();
+        let mut plain = b.clone();
+        system.solve_with_factor(&mut plain).unwrap();
+        let (gmres, factor_only) = (miss(&system, &x), miss(&system, &plain));
+        assert!(gmres <= KRYLOV_TOLERANCE * 1.0001, "GMRES residual {gmres:e}");
+        assert!(factor_only > 1e3 * gmres, "the symmetric factor alone misses by {factor_only:e}");
+        assert!(
+            system.krylov_iterations > 0 && system.krylov_iterations < 30,
+            "{} iterations",
+            system.krylov_iterations
+        );
     }
 }
