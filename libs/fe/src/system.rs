@@ -77,10 +77,11 @@ pub(crate) struct System {
     lu: Option<SymbolicLu<usize>>,
     /// Supernodal symbolic factor (ordering and pattern of L) for LLᵀ and LBLᵀ.
     cholesky: Option<SymbolicCholesky<usize>>,
-    /// The last numeric factor (kept for modified-Newton iterations) and the tangent it is for.
+    /// The last numeric factor (kept for modified-Newton iterations).
     factor: Option<Factor>,
     /// The diagonal shift (per free DOF) the factor carries: it factors S + diag(shift).
     factor_shift: Vec<f64>,
+    /// The tangent of the last factorisation (the system the solves are for).
     tangent: Option<Tangent>,
     /// GMRES iterations so far (one preconditioner solve each).
     pub krylov_iterations: usize,
@@ -176,6 +177,10 @@ impl System {
             self.transpose = transpose;
             self.lu = None;
             self.cholesky = None;
+            // The factor and its tangent belong to the old pattern: the next solve needs a
+            // new factorisation (the callers grow the pattern only with a new tangent).
+            self.factor = None;
+            self.tangent = None;
         }
     }
 
@@ -251,7 +256,7 @@ impl System {
     }
 
     /// Factorises the tangent K (numeric only; the symbolic factor is kept per sparsity
-    /// pattern) and keeps it for [`System::solve_factored`], also across later pattern changes.
+    /// pattern) and keeps it for [`System::solve_factored`] until the pattern grows.
     ///
     /// The symmetric part S = (K + Kᵀ)/2 is factorised by sparse Cholesky, falling back to a
     /// diagonally shifted S and then to a symmetric indefinite factor (LBLᵀ, or LU) when S is not
@@ -274,8 +279,7 @@ impl System {
         self.factor = None;
         let tangent =
             &self.tangent.as_ref().ok_or_else(|| FeError::LinearSolve("no tangent to factorise".into()))?.values;
-        let values: Vec<f64> =
-            (0..tangent.len()).map(|k| 0.5 * (tangent[k] + tangent[self.transpose[k] as usize])).collect();
+        let values = self.symmetric_part(tangent);
         self.factor_shift = vec![0.0; self.free_count];
         if let Some(l) = self.factorize_llt(&values)? {
             self.factor = Some(Factor::Llt(l));
@@ -362,6 +366,11 @@ impl System {
             Default::default(),
         );
         Ok(factor)
+    }
+
+    /// (K + Kᵀ)/2 of tangent values K on the pattern.
+    fn symmetric_part(&self, values: &[f64]) -> Vec<f64> {
+        (0..values.len()).map(|k| 0.5 * (values[k] + values[self.transpose[k] as usize])).collect()
     }
 
     /// Solves K d = rhs (in place) for the tangent K of the last [`System::factorize`]:
@@ -668,22 +677,33 @@ mod tests {
     use crate::test_meshes::rectangle;
     use crate::{ShellModel, ShellSettings};
 
-    /// A clamped plate's tangent shifted by −σ I (σ = a third of its mean diagonal) is
-    /// symmetric indefinite: Cholesky fails, LBLᵀ solves it to round-off (x known).
-    #[test]
-    fn indefinite_tangents_are_solved_by_lblt() {
+    /// The system and tangent of a flat plate clamped along two opposite edges.
+    fn clamped_plate() -> (System, Vec<f64>) {
         let mesh = rectangle(8, 6, 8.0, 6.0, 0.1, true);
         let model = ShellModel::new(&mesh, ShellSettings::default()).unwrap();
         let x: Vec<Vector3<f64>> = model.reference_positions().to_vec();
         let fixed: Vec<bool> = x.iter().flat_map(|p| [p.x < 1e-9 || p.x > 8.0 - 1e-9; 3]).collect();
         let mut system = System::new(&model, &fixed).unwrap();
-        let mut values = model.assemble(&mut system, &x, 0.0, true).unwrap().values.unwrap();
+        let values = model.assemble(&mut system, &x, 0.0, true).unwrap().values.unwrap();
+        (system, values)
+    }
+
+    /// A test vector with entries in [−1, 1].
+    fn pattern_vector(n: usize) -> Vec<f64> {
+        (0..n).map(|i| ((i * 7919) % 101) as f64 / 50.0 - 1.0).collect()
+    }
+
+    /// A clamped plate's tangent shifted by −σ I (σ = a third of its mean diagonal) is
+    /// symmetric indefinite: Cholesky fails, LBLᵀ solves it to round-off (x known).
+    #[test]
+    fn indefinite_tangents_are_solved_by_lblt() {
+        let (mut system, mut values) = clamped_plate();
         let n = system.free_count;
         let diagonal = system.diagonal_positions();
         assert_eq!(diagonal.len(), n);
         let sigma = diagonal.iter().map(|&(_, k)| values[k]).sum::<f64>() / n as f64 / 3.0;
         diagonal.iter().for_each(|&(_, k)| values[k] -= sigma);
-        let truth: Vec<f64> = (0..n).map(|i| ((i * 7919) % 101) as f64 / 50.0 - 1.0).collect();
+        let truth = pattern_vector(n);
         let mut b: Vec<f64> = system.product_minus(&values, &truth, &vec![0.0; n]);
         system.solve(values, &mut b).unwrap();
         assert!(matches!(system.factor, Some(Factor::Lblt(_))), "the shifted tangent is indefinite");
@@ -708,7 +728,7 @@ mod tests {
         let pressure = 0.01;
         let values = model.assemble(&mut system, &x, pressure, true).unwrap().values.unwrap();
         let n = system.free_count;
-        let v: Vec<f64> = (0..n).map(|i| ((i * 7919) % 101) as f64 / 50.0 - 1.0).collect();
+        let v = pattern_vector(n);
         let eps = 1e-6;
         let mut residual_at = |scale: f64| {
             let mut y = x.clone();
@@ -721,8 +741,7 @@ mod tests {
             let kv = system.product_minus(values, &v, &vec![0.0; n]);
             norm(&kv.iter().zip(&numeric).map(|(a, b)| a - b).collect::<Vec<_>>()) / norm(&numeric)
         };
-        let symmetric: Vec<f64> =
-            (0..values.len()).map(|k| 0.5 * (values[k] + values[system.transpose[k] as usize])).collect();
+        let symmetric = system.symmetric_part(&values);
         let (exact, symmetric) = (relative_miss(&values), relative_miss(&symmetric));
         assert!(exact < 1e-7, "tangent misses the Jacobian by {exact:e}");
         assert!(symmetric > 1e3 * exact, "symmetric part misses by only {symmetric:e} (exact {exact:e})");
@@ -733,18 +752,13 @@ mod tests {
     /// misses by far more.
     #[test]
     fn non_symmetric_tangents_are_solved_by_preconditioned_gmres() {
-        let mesh = rectangle(8, 6, 8.0, 6.0, 0.1, true);
-        let model = ShellModel::new(&mesh, ShellSettings::default()).unwrap();
-        let x: Vec<Vector3<f64>> = model.reference_positions().to_vec();
-        let fixed: Vec<bool> = x.iter().flat_map(|p| [p.x < 1e-9 || p.x > 8.0 - 1e-9; 3]).collect();
-        let mut system = System::new(&model, &fixed).unwrap();
-        let mut values = model.assemble(&mut system, &x, 0.0, true).unwrap().values.unwrap();
+        let (mut system, mut values) = clamped_plate();
         let (col_ptr, row_idx) = (system.pattern.col_ptr().to_vec(), system.pattern.row_idx().to_vec());
         for c in 0..system.free_count {
             (col_ptr[c]..col_ptr[c + 1]).filter(|&k| row_idx[k] < c).for_each(|k| values[k] *= 1.05);
         }
         let n = system.free_count;
-        let b: Vec<f64> = (0..n).map(|i| ((i * 7919) % 101) as f64 / 50.0 - 1.0).collect();
+        let b = pattern_vector(n);
         let miss = |system: &System, x: &[f64]| norm(&system.product_minus(&values, x, &b)) / norm(&b);
         let mut x = b.clone();
         system.solve(values.clone(), &mut x).unwrap();
