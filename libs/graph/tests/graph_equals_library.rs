@@ -9,7 +9,7 @@ use sha2::{Digest, Sha256};
 use vt_case::{Case, Modality};
 use vt_msgs::{CaseHeader, CaseMessage, RosMessage, StepOutcome};
 use vt_phantom::{Age, CaseSpec, ImageSize, ValveType};
-use vt_pipeline::{PipelineParams, RegistrationSettings};
+use vt_pipeline::PipelineParams;
 
 fn make_case(seed: u64) -> (tempfile::TempDir, Case) {
     let dir = tempfile::tempdir().unwrap();
@@ -19,14 +19,12 @@ fn make_case(seed: u64) -> (tempfile::TempDir, Case) {
     (dir, Case::load(&written.manifest).unwrap().0)
 }
 
-/// The paper's settings with fewer iterations and a coarse mesh (this is about plumbing).
-fn quick_params() -> PipelineParams {
+/// The paper's registration settings with a coarse mesh and a short closure (with fewer
+/// registration iterations the small case's tracking is rejected as implausible).
+fn test_params() -> PipelineParams {
     let mut p = PipelineParams::default();
     p.medial.edge_mm = 1.5;
     p.fe.end_s = 0.08;
-    p.direct = RegistrationSettings::default().with_iterations(&[30, 15]);
-    p.binary = RegistrationSettings::for_binary().with_iterations(&[30, 15]);
-    p.synthetic = RegistrationSettings::default().with_iterations(&[30, 15]);
     p
 }
 
@@ -175,7 +173,7 @@ fn assert_headers(messages: &[Seen], case_id: &str, run_id: &str, params: &Pipel
 #[test]
 fn the_graph_equals_the_library_and_two_runs_make_the_same_messages() {
     let (_dir, case) = make_case(1);
-    let params = quick_params();
+    let params = test_params();
     let out = tempfile::tempdir().unwrap();
     let (lib_dir, graph_dir) = (out.path().join("library"), out.path().join("graph"));
     let lib_report = library(&case, &params, &lib_dir);
@@ -222,7 +220,7 @@ fn the_graph_equals_the_library_and_two_runs_make_the_same_messages() {
 #[test]
 fn a_failing_fe_gives_the_same_errors_on_both_paths_and_skips_the_later_steps() {
     let (_dir, case) = make_case(3);
-    let mut params = quick_params();
+    let mut params = test_params();
     params.fe.max_iterations = 1;
     params.fe.max_retries = 0;
     let out = tempfile::tempdir().unwrap();

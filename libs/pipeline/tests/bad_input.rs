@@ -80,7 +80,9 @@ fn a_case_without_closed_segmentation_has_no_evaluation_and_no_error() {
     let mut manifest = case.manifest.clone();
     manifest.closed_segmentation = None;
     let case = Case::new(&case.manifest_path, manifest).unwrap();
-    let outcome = run_case(&case, &quick_params(), &vt_observe::Silent).unwrap();
+    // The paper's registration settings: with fewer iterations this small case's tracking is
+    // rejected as implausible, which would be an error.
+    let outcome = run_case(&case, &test_params(), &vt_observe::Silent).unwrap();
     let report = &outcome.report;
     assert!(report.errors.is_empty(), "{:?}", report.errors);
     assert!(report.segmentation.is_none() && outcome.direct_scores.is_none());
