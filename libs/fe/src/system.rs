@@ -276,12 +276,18 @@ impl System {
     }
 
     fn factorize_timed(&mut self) -> Result<(), FeError> {
-        self.factor = None;
+        // The last factor's values are reused: L has millions of entries (40 MB at 13.5k DOF),
+        // and a fresh allocation per attempt adds its page faults to faer's zero fill.
+        let mut l = match self.factor.take() {
+            Some(Factor::Llt(l)) => l,
+            Some(Factor::Lblt(factor)) => factor.l,
+            _ => Vec::new(),
+        };
         let tangent =
             &self.tangent.as_ref().ok_or_else(|| FeError::LinearSolve("no tangent to factorise".into()))?.values;
         let values = self.symmetric_part(tangent);
         self.factor_shift = vec![0.0; self.free_count];
-        if let Some(l) = self.factorize_llt(&values)? {
+        if self.factorize_llt(&values, &mut l)? {
             self.factor = Some(Factor::Llt(l));
             return Ok(());
         }
@@ -289,12 +295,13 @@ impl System {
             // Indefinite tangent (compressed, wrinkling membranes): K + μ diag|K| with growing μ
             // is positive definite and gives a descent direction (a modified Newton step).
             let diagonal = self.diagonal_positions();
+            let mut shifted = values.clone();
             for shift in [1e-3, 1e-2, 1e-1, 1.0] {
-                let mut shifted = values.clone();
+                shifted.copy_from_slice(&values);
                 for &(_, k) in &diagonal {
                     shifted[k] += shift * values[k].abs();
                 }
-                if let Some(l) = self.factorize_llt(&shifted)? {
+                if self.factorize_llt(&shifted, &mut l)? {
                     self.factor = Some(Factor::Llt(l));
                     for &(c, k) in &diagonal {
                         self.factor_shift[c] = shift * values[k].abs();
@@ -305,19 +312,20 @@ impl System {
         }
         // Symmetric indefinite: Bunch–Kaufman LBLᵀ costs about a Cholesky (0.2 s at 13.5k DOF)
         // where faer's sparse LU of the same matrix takes 0.8 s and gives the same solution.
-        self.factor = Some(Factor::Lblt(Box::new(self.factorize_lblt(&values)?)));
+        self.factor = Some(Factor::Lblt(Box::new(self.factorize_lblt(&values, l)?)));
         Ok(())
     }
 
-    /// The Cholesky factor's values, or `None` when the tangent is not positive definite.
-    fn factorize_llt(&mut self, values: &[f64]) -> Result<Option<Vec<f64>>, FeError> {
+    /// Writes the Cholesky factor's values into `l` (resized to fit); false when the tangent is
+    /// not positive definite.
+    fn factorize_llt(&mut self, values: &[f64], l: &mut Vec<f64>) -> Result<bool, FeError> {
         let pattern = self.pattern.as_ref();
         let symbolic = symbolic_of(pattern, &mut self.cholesky)?;
-        let mut l = vec![0.0; symbolic.len_val()];
+        l.resize(symbolic.len_val(), 0.0);
         let scratch = symbolic.factorize_numeric_llt_scratch::<f64>(PAR, Default::default());
         let mut buffer = workspace(scratch)?;
         let result = symbolic.factorize_numeric_llt(
-            &mut l,
+            l,
             SparseColMatRef::new(pattern, values),
             Side::Lower,
             Default::default(),
@@ -325,7 +333,7 @@ impl System {
             MemStack::new(&mut buffer),
             Default::default(),
         );
-        Ok(result.is_ok().then_some(l))
+        Ok(result.is_ok())
     }
 
     /// LU of the tangent: the fallback when an LBLᵀ solve is not accurate.
@@ -341,17 +349,13 @@ impl System {
         Lu::try_new_with_symbolic(sym, mat).map_err(|e| FeError::LinearSolve(format!("tangent is singular: {e:?}")))
     }
 
-    fn factorize_lblt(&mut self, values: &[f64]) -> Result<LbltFactor, FeError> {
+    fn factorize_lblt(&mut self, values: &[f64], mut l: Vec<f64>) -> Result<LbltFactor, FeError> {
         let pattern = self.pattern.as_ref();
         let n = self.free_count;
         let symbolic = symbolic_of(pattern, &mut self.cholesky)?;
-        let mut factor = LbltFactor {
-            l: vec![0.0; symbolic.len_val()],
-            subdiag: vec![0.0; n],
-            forward: vec![0; n],
-            inverse: vec![0; n],
-            tangent: values.to_vec(),
-        };
+        l.resize(symbolic.len_val(), 0.0);
+        let mut factor =
+            LbltFactor { l, subdiag: vec![0.0; n], forward: vec![0; n], inverse: vec![0; n], tangent: values.to_vec() };
         let scratch = symbolic.factorize_numeric_intranode_lblt_scratch::<f64>(PAR, Default::default());
         let mut buffer = workspace(scratch)?;
         symbolic.factorize_numeric_intranode_lblt(
