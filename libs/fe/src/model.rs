@@ -70,8 +70,9 @@ pub(crate) struct Face {
 }
 
 /// Per-face contribution: internal minus external force over the 6-slot stencil (slots
-/// without a vertex are zero). The 18×18 tangents (exact: non-symmetric with pressure) are written into a separate
-/// buffer that is reused between evaluations (they are large: no copies, no allocation).
+/// without a vertex are zero). The 18×18 tangents (exact: not symmetric under pressure) are
+/// written into a separate buffer that is reused between evaluations (they are large: no
+/// copies, no allocation).
 #[derive(Debug, Clone)]
 pub(crate) struct FaceTerms {
     pub energy: f64,

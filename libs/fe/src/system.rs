@@ -58,6 +58,7 @@ struct Tangent {
 /// GMRES stops when the residual of K d = b is below this fraction of ‖b‖ (an inexact Newton
 /// step whose error is far below the nonlinear tolerances).
 const KRYLOV_TOLERANCE: f64 = 1e-6;
+/// Krylov basis vectors kept before a restart.
 const KRYLOV_RESTART: usize = 20;
 /// The most GMRES iterations (the factor differs from the tangent only by its antisymmetric
 /// pressure part: 2–10 iterations in the closure benchmark), after which the best iterate is
@@ -267,15 +268,17 @@ impl System {
     /// linearly (a held closed valve: 2 iterations per step against 8).
     pub fn factorize(&mut self, tangent: Vec<f64>) -> Result<(), FeError> {
         let start = std::time::Instant::now();
-        let symmetric = (0..tangent.len()).all(|k| tangent[k] == tangent[self.transpose[k] as usize]);
+        let values = self.symmetric_part(&tangent);
+        let symmetric = values == tangent;
         self.tangent = Some(Tangent { values: tangent, symmetric });
-        let result = self.factorize_timed();
+        let result = self.factorize_timed(&values);
         self.solve_seconds += start.elapsed().as_secs_f64();
         self.factorizations += 1;
         result
     }
 
-    fn factorize_timed(&mut self) -> Result<(), FeError> {
+    /// Factorises S = `values` (the symmetric part of the tangent).
+    fn factorize_timed(&mut self, values: &[f64]) -> Result<(), FeError> {
         // The last factor's values are reused: L has millions of entries (40 MB at 13.5k DOF),
         // and a fresh allocation per attempt adds its page faults to faer's zero fill.
         let mut l = match self.factor.take() {
@@ -283,21 +286,18 @@ impl System {
             Some(Factor::Lblt(factor)) => factor.l,
             _ => Vec::new(),
         };
-        let tangent =
-            &self.tangent.as_ref().ok_or_else(|| FeError::LinearSolve("no tangent to factorise".into()))?.values;
-        let values = self.symmetric_part(tangent);
         self.factor_shift = vec![0.0; self.free_count];
-        if self.factorize_llt(&values, &mut l)? {
+        if self.factorize_llt(values, &mut l)? {
             self.factor = Some(Factor::Llt(l));
             return Ok(());
         }
         if self.regularise {
-            // Indefinite tangent (compressed, wrinkling membranes): K + μ diag|K| with growing μ
+            // Indefinite tangent (compressed, wrinkling membranes): S + μ diag|S| with growing μ
             // is positive definite and gives a descent direction (a modified Newton step).
             let diagonal = self.diagonal_positions();
-            let mut shifted = values.clone();
+            let mut shifted = values.to_vec();
             for shift in [1e-3, 1e-2, 1e-1, 1.0] {
-                shifted.copy_from_slice(&values);
+                shifted.copy_from_slice(values);
                 for &(_, k) in &diagonal {
                     shifted[k] += shift * values[k].abs();
                 }
@@ -312,7 +312,7 @@ impl System {
         }
         // Symmetric indefinite: Bunch–Kaufman LBLᵀ costs about a Cholesky (0.2 s at 13.5k DOF)
         // where faer's sparse LU of the same matrix takes 0.8 s and gives the same solution.
-        self.factor = Some(Factor::Lblt(Box::new(self.factorize_lblt(&values, l)?)));
+        self.factor = Some(Factor::Lblt(Box::new(self.factorize_lblt(values, l)?)));
         Ok(())
     }
 
@@ -381,25 +381,22 @@ impl System {
     /// directly with its factor when K is symmetric, else by GMRES.
     pub fn solve_factored(&mut self, rhs: &mut [f64]) -> Result<(), FeError> {
         let start = std::time::Instant::now();
-        let result = match &self.tangent {
-            Some(t) if t.symmetric => self.solve_with_factor(rhs),
-            Some(_) => self.gmres(rhs),
-            None => Err(FeError::LinearSolve("no factorised tangent".into())),
-        };
+        let tangent = self.tangent.take().ok_or_else(|| FeError::LinearSolve("no factorised tangent".into()))?;
+        let result = if tangent.symmetric { self.solve_with_factor(rhs) } else { self.gmres(&tangent.values, rhs) };
+        self.tangent = Some(tangent);
         self.solve_seconds += start.elapsed().as_secs_f64();
         result
     }
 
-    /// Right-preconditioned restarted GMRES on the [`Operator`] (in place; `rhs` becomes the
-    /// solution). Each iteration applies the factor once; the iterate minimises the residual
-    /// over its Krylov space, so even when the limit stops it early it is at least as good as
-    /// the preconditioner's own solve (the first iterate).
-    fn gmres(&mut self, rhs: &mut [f64]) -> Result<(), FeError> {
+    /// Right-preconditioned restarted GMRES on K + diag(factor shift), K = `tangent` (in place;
+    /// `rhs` becomes the solution). Each iteration applies the factor once; the iterate
+    /// minimises the residual over its Krylov space, so even when the limit stops it early it
+    /// is at least as good as the preconditioner's own solve (the first iterate).
+    fn gmres(&mut self, tangent: &[f64], rhs: &mut [f64]) -> Result<(), FeError> {
         let n = self.free_count;
         let b = rhs.to_vec();
         let b_norm = norm(&b);
         let mut x = vec![0.0; n];
-        rhs.fill(0.0);
         if b_norm == 0.0 {
             return Ok(());
         }
@@ -420,7 +417,7 @@ impl System {
                 let j = directions.len();
                 let mut z = basis[j].clone();
                 self.solve_with_factor(&mut z)?;
-                let mut w = self.apply_operator(&z);
+                let mut w = self.apply_operator(tangent, &z);
                 let mut column = vec![0.0; j + 2];
                 for (i, v) in basis.iter().enumerate() {
                     column[i] = dot(&w, v);
@@ -458,7 +455,7 @@ impl System {
             for (z, yi) in directions.iter().zip(&y) {
                 x.iter_mut().zip(z).for_each(|(a, b)| *a += yi * b);
             }
-            let kx = self.apply_operator(&x);
+            let kx = self.apply_operator(tangent, &x);
             r = b.iter().zip(&kx).map(|(b, k)| b - k).collect();
         }
         self.krylov_iterations += iterations;
@@ -470,10 +467,10 @@ impl System {
         }
     }
 
-    /// The product (K + diag(shift)) x of the tangent and the factor's shift.
-    fn apply_operator(&self, x: &[f64]) -> Vec<f64> {
-        let Some(tangent) = &self.tangent else { return vec![0.0; x.len()] };
-        let mut y = self.product_minus(&tangent.values, x, &vec![0.0; x.len()]);
+    /// The product (K + diag(factor shift)) x.
+    fn apply_operator(&self, tangent: &[f64], x: &[f64]) -> Vec<f64> {
+        let mut y = vec![0.0; x.len()];
+        self.add_product(tangent, x, &mut y);
         y.iter_mut().zip(&self.factor_shift).zip(x).for_each(|((y, s), x)| *y += s * x);
         y
     }
@@ -535,15 +532,19 @@ impl System {
 
     /// K x − b for tangent values on the (both-triangle) pattern.
     fn product_minus(&self, values: &[f64], x: &[f64], b: &[f64]) -> Vec<f64> {
-        let col_ptr = self.pattern.col_ptr();
-        let row_idx = self.pattern.row_idx();
         let mut r: Vec<f64> = b.iter().map(|v| -v).collect();
+        self.add_product(values, x, &mut r);
+        r
+    }
+
+    /// r += K x for tangent values on the (both-triangle) pattern.
+    fn add_product(&self, values: &[f64], x: &[f64], r: &mut [f64]) {
+        let (col_ptr, row_idx) = (self.pattern.col_ptr(), self.pattern.row_idx());
         for (c, &xc) in x.iter().enumerate() {
             for k in col_ptr[c]..col_ptr[c + 1] {
                 r[row_idx[k]] += values[k] * xc;
             }
         }
-        r
     }
 
     /// The value index of the diagonal entry of free column `c`, if the pattern has it.
@@ -655,7 +656,6 @@ fn symbolic_of<'a>(
         };
         let symbolic = factorize_symbolic_cholesky(pattern, Side::Lower, SymmetricOrdering::Amd, params)
             .map_err(|e| FeError::LinearSolve(format!("symbolic Cholesky: {e:?}")))?;
-
         *slot = Some(symbolic);
     }
     slot.as_ref().ok_or_else(|| FeError::LinearSolve("no symbolic Cholesky".into()))
