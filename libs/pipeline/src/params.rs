@@ -4,7 +4,7 @@
 
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
-use vt_registration::{AffineParams, DeformableParams};
+use vt_registration::{AffineParams, DeformableParams, Dof};
 
 use crate::PipelineError;
 
@@ -24,9 +24,20 @@ impl Default for RegistrationSettings {
 }
 
 impl RegistrationSettings {
-    /// Binary images (the FE frames): the same with SSD.
+    /// Binary images (the FE frames): SSD, and a rigid (not the paper's affine) first stage.
+    ///
+    /// Why rigid: the binary frames hold only the leaflets, and between the open and the
+    /// half-closed frame they move inward all round the valve. The affine that best fits
+    /// that is a radial shrink, which the prior then applies to the whole volume: on the
+    /// small adult TAV CT phantom φ1's affine scaled by 2.3 × 1.9 × 2.1, the synthetic image's
+    /// root was distorted beyond recognition, φ3 collapsed (z scale 0.07) and the tracking was
+    /// rejected. A rigid stage can only follow what the frames share (the annulus moving with
+    /// the root); the leaflets' closing is left to the deformable stage, which is local.
+    /// Small cohort (12 phantoms): 10/12 tracked, 0.90 → 0.55 mm (38 %), one case 9.5× worse
+    /// with affine; 12/12 tracked, 0.91 → 0.25 mm (72 %), every case better with rigid.
     pub fn for_binary() -> Self {
-        RegistrationSettings { affine: AffineParams::for_binary(), deformable: DeformableParams::for_binary() }
+        let affine = AffineParams { dof: Dof::Rigid6, ..AffineParams::for_binary() };
+        RegistrationSettings { affine, deformable: DeformableParams::for_binary() }
     }
 
     /// The same iteration counts per level in both stages (e.g. `[30, 15]` for quick runs).
@@ -243,6 +254,7 @@ mod tests {
         let p = PipelineParams::default();
         assert_eq!(p.direct.deformable.iterations, vec![100, 50, 10]);
         assert_eq!(p.binary.deformable.metric, vt_registration::Metric::Ssd);
+        assert_eq!(p.binary.affine.dof, Dof::Rigid6);
         assert_eq!(p.synthetic.affine.metric, vt_registration::Metric::Ncc { radius: [2; 3] });
         assert_eq!(p.fe.frames, 3);
         assert_eq!(p.medial.edge_mm, 0.4);

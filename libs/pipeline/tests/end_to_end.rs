@@ -84,3 +84,19 @@ fn tav_tee_proposed_beats_direct_against_the_truth() {
     let max_diff = warp.data().iter().zip(ours.data()).map(|(a, b)| (a - b).norm()).fold(0.0, f64::max);
     assert!(max_diff < 1e-4, "warp file differs by {max_diff} mm");
 }
+
+/// The adult TAV CT phantom: with an affine first stage for the binary FE frames the prior
+/// shrank the whole volume (φ1 scaled by ≈ 2) and the tracking was rejected; with the rigid
+/// stage it is tracked (measured −84 %).
+#[test]
+fn tav_ct_binary_prior_keeps_the_root_and_tracks() {
+    let (_dir, case) = make_case(ValveType::Tav, Age::Adult, Modality::Ct, 1);
+    let outcome = vt_pipeline::run_case(&case, &test_params(), &vt_observe::Silent).unwrap();
+    let r = &outcome.report;
+    assert!(r.errors.is_empty(), "{:?}", r.errors);
+    print_report(r);
+    let s = r.segmentation.unwrap();
+    assert!(s.improvement > 0.4, "{s:?}");
+    let t = r.truth.as_ref().unwrap();
+    assert!(t.tracked_mesh_msd_mm < 1.0, "{t:?}");
+}
