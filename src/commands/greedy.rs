@@ -14,8 +14,10 @@ use super::registration_steps::{self as steps, DeformableOutputs, Reslice};
 ///   deformable:  -d 3 -n 100x50x10 -m NCC 2x2x2 [-sv|-svlb] [-s 1.732vox 0.707vox] [-e 1]
 ///                [-exp 6] -i F M -it A.mat -o W.nii.gz [-oinv Winv.nii.gz] [-gm mask] [-mm mask]
 ///                [-wp 0.1] (written warps rounded to 0.1 voxel as Greedy does; -wp 0: exact)
-///   accepted everywhere, no result depends on them: -threads N, -seed N, -noise X (valvetrack
-///                adds no noise to the images, so its result is the same for every seed)
+///   NCC noise:   -noise X (default 0.001): taken as its expected effect on the NCC window
+///                variances, so it damps flat windows as Greedy's noise does, without noise
+///   accepted everywhere, no result depends on them: -threads N, -seed N (valvetrack adds no
+///                noise to the images, so its result is the same for every seed)
 ///   reslicing:   -d 3 -rf REF [-ri LINEAR|NN|LABEL 0.2vox] -rm IN OUT … [-rs MESH OUT]
 ///                [-rc COMPOSED.nii.gz] [-rj JAC.nii.gz] -r W.nii.gz A.mat[,-1] …
 /// Files are Greedy's: RAS 4x4 .mat (or ITK transform files), LPS warps in NIfTI.
@@ -63,6 +65,7 @@ fn affine_params(a: &GreedyArgs) -> Result<AffineParams> {
         init,
         iterations: a.iterations.clone().unwrap_or_else(|| vec![100, 100]),
         metric: metric(a.metric),
+        ncc_noise: a.noise.unwrap_or(AffineParams::default().ncc_noise),
         ..AffineParams::default()
     })
 }
@@ -83,6 +86,7 @@ fn deformable_params(a: &GreedyArgs) -> DeformableParams {
             ModeArg::Svlb => DeformableMode::SvfLieBracket,
         },
         exp_steps: a.exp_steps.unwrap_or(defaults.exp_steps),
+        ncc_noise: a.noise.unwrap_or(defaults.ncc_noise),
         ..defaults
     }
 }

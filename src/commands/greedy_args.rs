@@ -76,6 +76,8 @@ pub struct GreedyArgs {
     pub epsilon: Option<f64>,
     pub mode: ModeArg,
     pub exp_steps: Option<u32>,
+    /// `-noise`: NCC noise relative to the intensity range (Greedy's default 0.001 if `None`).
+    pub noise: Option<f64>,
     pub inverse_output: Option<PathBuf>,
     /// `-wp`: written warps are rounded to this many voxels (Greedy's default 0.1 if `None`).
     pub warp_precision: Option<f64>,
@@ -227,11 +229,11 @@ pub fn parse(words: &[String]) -> Result<GreedyArgs> {
             "-wp" => a.warp_precision = Some(w.number(option, "a precision in voxels (0: exact)")?),
             "-threads" => a.threads = Some(w.number(option, "a thread count")?),
             // Greedy adds Gaussian noise (sd `-noise` × intensity range, seeded by `-seed`,
-            // default the clock) to NCC images against 0/0 in flat windows; valvetrack's
-            // variance regulariser needs none and adds none, so both are accepted and change
-            // nothing (the result is the same for every seed).
+            // default the clock) to NCC images against 0/0 in flat windows; valvetrack takes
+            // the noise's expected effect on the NCC window variances instead (`ncc_noise`),
+            // so `-noise` counts and `-seed` changes nothing (the same result for every seed).
             "-seed" => _ = w.number::<u64>(option, "a random seed")?,
-            "-noise" => _ = w.number::<f64>(option, "a noise level")?,
+            "-noise" => a.noise = Some(w.number(option, "a noise level relative to the intensity range")?),
             "-gm" => a.fixed_mask = Some(w.value(option, "a fixed mask image")?.into()),
             "-mm" => a.moving_mask = Some(w.value(option, "a moving mask image")?.into()),
             "-rf" => a.reference = Some(w.value(option, "a reference image")?.into()),
@@ -299,6 +301,7 @@ mod tests {
         assert_eq!(a.mode, ModeArg::Svlb);
         assert_eq!(a.sigmas, Some((SigmaArg::Voxels(1.732), SigmaArg::Mm(0.5))));
         assert_eq!((a.epsilon, a.exp_steps, a.threads), (Some(0.5), Some(6), Some(2)));
+        assert_eq!(a.noise, Some(0.0));
         assert_eq!(a.initial_transforms, vec![TransformArg { path: "a.mat".into(), inverse: false }]);
         assert_eq!(a.inverse_output, Some("wi.nii.gz".into()));
         assert_eq!(a.warp_precision, None);

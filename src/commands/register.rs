@@ -36,6 +36,10 @@ pub struct Args {
     /// NCC window radius r: a (2r+1)³ box.
     #[arg(long, default_value_t = 2)]
     ncc_radius: usize,
+    /// NCC: Greedy's `-noise` (relative to the 1–99 % intensity range), taken as its expected
+    /// effect on the window variances (no random noise); 0 turns it off.
+    #[arg(long, default_value_t = 0.001)]
+    ncc_noise: f64,
     /// Degrees of freedom of the affine stage: 12, 7 or 6.
     #[arg(long, default_value_t = 12)]
     dof: usize,
@@ -91,7 +95,13 @@ pub fn run(args: Args, observer: &dyn Observer) -> Result<()> {
         6 => Dof::Rigid6,
         other => anyhow::bail!("--dof {other}: expected 12, 7 or 6"),
     };
-    let affine_params = AffineParams { dof, iterations: iterations.clone(), metric, ..AffineParams::default() };
+    let affine_params = AffineParams {
+        dof,
+        iterations: iterations.clone(),
+        metric,
+        ncc_noise: args.ncc_noise,
+        ..AffineParams::default()
+    };
     let affine_path = args.out.join("affine.mat");
     let affine =
         steps::affine(&args.fixed, &args.moving, args.fixed_mask.as_ref(), &affine_params, &affine_path, observer)?;
@@ -105,6 +115,7 @@ pub fn run(args: Args, observer: &dyn Observer) -> Result<()> {
                 ModeArg::Sv => DeformableMode::Svf,
                 ModeArg::Svlb => DeformableMode::SvfLieBracket,
             },
+            ncc_noise: args.ncc_noise,
             ..DeformableParams::default()
         };
         let (warp_path, inverse_path) = (args.out.join("warp.nii.gz"), args.out.join("warp_inv.nii.gz"));

@@ -33,6 +33,10 @@ impl RegistrationSettings {
     /// root was distorted beyond recognition, φ3 collapsed (z scale 0.07) and the tracking was
     /// rejected. A rigid stage can only follow what the frames share (the annulus moving with
     /// the root); the leaflets' closing is left to the deformable stage, which is local.
+    /// Greedy, as the paper ran it, hardly moves on such pairs anyway: its affine stops after
+    /// one L-BFGS iteration per level (the SSD gradient of two masks is below vnl's
+    /// tolerance; README, registration benchmark), so the paper's prior was in effect
+    /// deformable only.
     /// Small cohort (12 phantoms): 10/12 tracked, 0.90 → 0.55 mm (38 %), one case 9.5× worse
     /// with affine; 12/12 tracked, 0.91 → 0.25 mm (72 %), every case better with rigid.
     pub fn for_binary() -> Self {

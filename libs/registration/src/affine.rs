@@ -13,7 +13,7 @@ use vt_volume::{Geometry, GrayVolume};
 
 use crate::grid::{ordered_sum, sample_with_gradient, Image};
 use crate::lbfgs::{minimize, LbfgsSettings};
-use crate::metric::{evaluate_into, MetricKind, MetricScratch};
+use crate::metric::{evaluate_into, ncc_noise_variances, MetricKind, MetricScratch};
 use crate::mutual_info::{evaluate_mi, jitter, quantile_bins, BinnedMoving};
 use crate::pyramid::{downsample, downsample_mask, pyramid_factors};
 use crate::rigid::AffineModel;
@@ -68,6 +68,8 @@ struct AffineLevel<'a> {
     metric: &'a Metric,
     /// MI / NMI: the binned fixed and moving images (`level_bins`).
     bins: Option<(&'a [u8], &'a [u8])>,
+    /// NCC: the noise variances [fixed, moving] (`ncc_noise_variances`).
+    noise: [f64; 2],
     /// Buffers reused by every evaluation of the level.
     scratch: Mutex<SampleScratch>,
 }
@@ -143,6 +145,7 @@ impl AffineLevel<'_> {
                     .enumerate()
                     .with_min_len(256)
                     .for_each(|(n, (v, g))| (*v, *g) = sample_with_gradient(self.moving, &position(n)));
+                let metric = metric.with_noise(self.noise);
                 let cost = evaluate_into(&metric, dims, &self.fixed.data, m, self.mask, scratch, dcost_dm);
                 let g = gradients.par_iter().zip(dcost_dm.par_iter()).map(|(s, d)| s * *d).collect();
                 (cost, g)
@@ -200,6 +203,7 @@ pub fn register_affine(
     }
     let stage = Stage::start(observer, "affine", params.iterations.len() as u64);
     let mut current = initial_matrix(&params.init, fixed.geometry(), moving.geometry());
+    let noise = ncc_noise_variances(&params.metric, params.ncc_noise, fixed.data(), moving.data());
     let mut levels = Vec::new();
     let factors = pyramid_factors(params.iterations.len());
     for (l, (&factor, &max_evaluations)) in factors.iter().zip(&params.iterations).enumerate() {
@@ -219,6 +223,7 @@ pub fn register_affine(
             mask: mask_data.as_deref(),
             metric: &params.metric,
             bins: bins.as_ref().map(|(f, m)| (f.as_slice(), m.as_slice())),
+            noise,
             scratch: Mutex::default(),
         };
         let model = level_model(params, &current, f_level.geometry());

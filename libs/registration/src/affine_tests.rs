@@ -51,6 +51,8 @@ fn parameter_gradient_matches_finite_differences() {
             mask: None,
             metric: &metric,
             bins: bins.as_ref().map(|(a, b)| (a.as_slice(), b.as_slice())),
+            // NCC's noise regulariser is part of the cost the gradient must match.
+            noise: [0.2, 0.5],
             scratch: Mutex::default(),
         };
         let params = AffineParams { dof, ..Default::default() };

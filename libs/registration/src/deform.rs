@@ -11,7 +11,7 @@ use vt_volume::{Geometry, GrayVolume, GRID_TOLERANCE_MM};
 
 use crate::affine::{level_bins, level_note};
 use crate::grid::{compose_into, ijk, max_norm, sample_field, sample_with_gradient, smooth_field_into, Field, Image};
-use crate::metric::{evaluate_into, MetricKind, MetricScratch};
+use crate::metric::{evaluate_into, ncc_noise_variances, MetricKind, MetricScratch};
 use crate::mutual_info::{evaluate_mi, quantile_bins, BinnedMoving};
 use crate::pyramid::{downsample, downsample_mask, pyramid_factors};
 use crate::svf::{exp_root, exp_root_into, lie_bracket_update};
@@ -62,6 +62,9 @@ struct DeformLevel {
     moving_mask: Option<Image>,
     /// MI / NMI: the binned fixed and moving level images.
     bins: Option<(Vec<u8>, Vec<u8>)>,
+    /// NCC: the noise variances [fixed, moving] of the full-resolution images, the same at
+    /// every level as Greedy's noise (`ncc_noise_variances`).
+    noise: [f64; 2],
 }
 
 /// Resamples `moving` onto the fixed grid through `affine` as Greedy does before a
@@ -93,6 +96,7 @@ fn build_level(
     moving_mask_fixed: Option<&GrayVolume>,
     factor: usize,
     metric: &Metric,
+    noise: [f64; 2],
 ) -> Result<DeformLevel, RegistrationError> {
     let f = downsample(inputs.fixed, factor)?;
     let m = downsample(moving_fixed, factor)?;
@@ -111,7 +115,7 @@ fn build_level(
     }
     let (fixed, moving) = (Image::from_f32(geometry.dims, f.data()), Image::from_f32(geometry.dims, m.data()));
     let bins = level_bins(metric, &fixed, &moving);
-    Ok(DeformLevel { fixed, moving, geometry, fixed_mask, moving_mask, bins })
+    Ok(DeformLevel { fixed, moving, geometry, fixed_mask, moving_mask, bins, noise })
 }
 
 /// Moves a voxel-unit field from grid `from` to grid `to` (trilinear in physical space,
@@ -217,7 +221,7 @@ fn cost_and_force(level: &DeformLevel, phi: Displacement, params: &DeformablePar
     let dims = level.geometry.dims;
     let mask = voxel_weights(level, phi);
     let metric = match (params.metric.kind(), &level.bins) {
-        (MetricKind::Samples(metric), _) => metric,
+        (MetricKind::Samples(metric), _) => metric.with_noise(level.noise),
         (MetricKind::Histogram(flavor), bins) => {
             // The level binned its images at construction (`level_bins`); bin here otherwise.
             let binned_now;
@@ -327,6 +331,7 @@ pub fn register_deformable(
     let moving_mask_fixed = inputs.moving_mask.map(|m| to_fixed_space(m, fixed_grid, affine)).transpose()?;
     let full_spacing = [fixed_grid.spacing.x, fixed_grid.spacing.y, fixed_grid.spacing.z];
     let sigmas = (params.sigma_update.level_voxels(full_spacing), params.sigma_field.level_voxels(full_spacing));
+    let noise = ncc_noise_variances(&params.metric, params.ncc_noise, inputs.fixed.data(), moving_fixed.data());
     let stage = Stage::start(observer, "deformable", params.iterations.len() as u64);
     let mut u: Field = Vec::new();
     let mut previous: Option<Geometry> = None;
@@ -335,7 +340,7 @@ pub fn register_deformable(
         pyramid_factors(params.iterations.len()).iter().zip(&params.iterations).enumerate()
     {
         stage.value("level", l as u64, factor as f64);
-        let level = build_level(inputs, &moving_fixed, moving_mask_fixed.as_ref(), factor, &params.metric)?;
+        let level = build_level(inputs, &moving_fixed, moving_mask_fixed.as_ref(), factor, &params.metric, noise)?;
         u = match &previous {
             None => vec![Vector3::zeros(); level.geometry.len()],
             Some(prev) => transfer_field(&u, prev, &level.geometry),

@@ -213,6 +213,7 @@ fn moving_mask_removes_the_cost_and_force_of_voxels_mapped_outside_it() {
         fixed_mask: None,
         moving_mask: Some(Image { dims, data: (0..n).map(|m| if keep(m) { 1.0 } else { 0.0 }).collect() }),
         bins: None,
+        noise: [0.0; 2],
     };
     let params = DeformableParams { metric: Metric::Ssd, ..Default::default() };
     let mut scratch = Scratch::default();

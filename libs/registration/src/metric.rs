@@ -32,7 +32,58 @@ pub enum Metric {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) enum SampleMetric {
     Ssd,
-    Ncc { radius: [usize; 3] },
+    /// `noise`: per-voxel variances [fixed, moving] of the white noise whose expected effect
+    /// the window variances include ([`ncc_noise_variance`]).
+    Ncc {
+        radius: [usize; 3],
+        noise: [f64; 2],
+    },
+}
+
+impl SampleMetric {
+    /// The same metric with NCC's noise variances set (SSD has none).
+    pub(crate) fn with_noise(self, noise: [f64; 2]) -> Self {
+        match self {
+            SampleMetric::Ncc { radius, .. } => SampleMetric::Ncc { radius, noise },
+            SampleMetric::Ssd => SampleMetric::Ssd,
+        }
+    }
+}
+
+/// Greedy's `-noise` without the noise. Against 0/0 in flat windows Greedy adds white
+/// Gaussian noise of sd σ = `factor` × (99th − 1st percentile of the image) to both NCC
+/// images at every pyramid level (GREEDY_NOTES §1.4), seeded by `-seed` or the clock. For a
+/// window of N voxels the expectation of its variance term is then
+/// E[N Σ(f+e)² − (Σ(f+e))²] = N Σf² − (Σf)² + N(N−1)σ², while the covariance term keeps its
+/// expectation (the two images' noise is independent). Adding N(N−1)σ² to the variances is
+/// therefore Greedy's damping of near-flat windows — a window flat to within the noise gives
+/// little force — with the same result on every run. On the full-size TEE phantom pair
+/// (47 % of the voxels exactly 0 outside the sector, where the bare 1e-2 regulariser let
+/// faint texture at a flat window's edge give the largest forces and so set the step
+/// normalisation) the propagated segmentation's MSD went 1.88 → 1.84 mm (Greedy over three
+/// seeds: 1.80–1.85). Greedy resamples the moving image's noise with the image at every
+/// iteration (trilinear, which lowers its variance by up to 8×); here it counts in full.
+/// Returns σ².
+pub(crate) fn ncc_noise_variance(data: &[f32], factor: f64) -> f64 {
+    if factor == 0.0 || data.is_empty() {
+        return 0.0;
+    }
+    let mut values: Vec<f32> = data.to_vec();
+    let mut quantile = |q: f64| {
+        let k = (q * (values.len() - 1) as f64).round() as usize;
+        *values.select_nth_unstable_by(k, f32::total_cmp).1 as f64
+    };
+    let range = quantile(0.99) - quantile(0.01);
+    (factor * range).powi(2)
+}
+
+/// [`ncc_noise_variance`] of the fixed and the moving image when `metric` is NCC (Greedy
+/// adds noise for NCC only), zeros otherwise.
+pub(crate) fn ncc_noise_variances(metric: &Metric, factor: f64, fixed: &[f32], moving: &[f32]) -> [f64; 2] {
+    match metric {
+        Metric::Ncc { .. } => [ncc_noise_variance(fixed, factor), ncc_noise_variance(moving, factor)],
+        _ => [0.0; 2],
+    }
 }
 
 /// How a metric is evaluated: from moving samples, or from a partial-volume histogram of
@@ -47,7 +98,7 @@ impl Metric {
     pub(crate) fn kind(&self) -> MetricKind {
         match *self {
             Metric::Ssd => MetricKind::Samples(SampleMetric::Ssd),
-            Metric::Ncc { radius } => MetricKind::Samples(SampleMetric::Ncc { radius }),
+            Metric::Ncc { radius } => MetricKind::Samples(SampleMetric::Ncc { radius, noise: [0.0; 2] }),
             Metric::Mi => MetricKind::Histogram(Flavor::Mutual),
             Metric::Nmi => MetricKind::Histogram(Flavor::Normalized),
         }
@@ -124,7 +175,7 @@ pub(crate) fn evaluate_into(
 ) -> f64 {
     match metric {
         SampleMetric::Ssd => ssd(f, m, mask, dcost_dm),
-        SampleMetric::Ncc { radius } => ncc(dims, f, m, mask, *radius, scratch, dcost_dm),
+        SampleMetric::Ncc { radius, noise } => ncc(dims, f, m, mask, *radius, *noise, scratch, dcost_dm),
     }
 }
 
@@ -152,18 +203,21 @@ fn ssd(f: &[f64], m: &[f64], mask: Option<&[f64]>, dcost_dm: &mut Vec<f64>) -> f
 /// coefficients (the box filter is its own adjoint) collects all windows containing a voxel.
 /// The z part of each box sum is fused with what consumes it, slice by slice, so neither
 /// the full statistics nor the full adjoint sums are ever stored.
+#[allow(clippy::too_many_arguments)]
 fn ncc(
     dims: [usize; 3],
     f: &[f64],
     m: &[f64],
     mask: Option<&[f64]>,
     radius: [usize; 3],
+    noise: [f64; 2],
     scratch: &mut MetricScratch,
     dcost_dm: &mut Vec<f64>,
 ) -> f64 {
     let len = f.len();
     let slice = dims[0] * dims[1];
     let n_win = radius.iter().map(|r| (2 * r + 1) as f64).product::<f64>();
+    let [reg_f, reg_m] = noise.map(|v| NCC_VARIANCE_EPSILON + n_win * (n_win - 1.0) * v);
     let MetricScratch { sums, coefficients, fixed_windows } = scratch;
     let windows = match fixed_windows.take() {
         Some(w) if w.radius == radius && w.sums.len() == len => w,
@@ -192,8 +246,8 @@ fn ncc(
                     }
                     let (sm, smm, sfm) = (s[0], s[1], s[2]);
                     let cov = n_win * sfm - sf * sm;
-                    let var_f = n_win * sff - sf * sf + NCC_VARIANCE_EPSILON;
-                    let var_m = n_win * smm - sm * sm + NCC_VARIANCE_EPSILON;
+                    let var_f = n_win * sff - sf * sf + reg_f;
+                    let var_m = n_win * smm - sm * sm + reg_m;
                     let q_fm = cov.abs() / (var_f * var_m);
                     let value = cov * q_fm;
                     let q_m = value / var_m;
@@ -273,10 +327,53 @@ mod tests {
 
     #[test]
     fn ncc_gradient_matches_finite_differences_with_border_windows_and_mask() {
-        check_gradient(SampleMetric::Ncc { radius: [2, 2, 2] }, None);
-        check_gradient(SampleMetric::Ncc { radius: [1, 2, 0] }, None);
+        check_gradient(SampleMetric::Ncc { radius: [2, 2, 2], noise: [0.0; 2] }, None);
+        check_gradient(SampleMetric::Ncc { radius: [1, 2, 0], noise: [0.0; 2] }, None);
         let mask: Vec<f64> = (0..504).map(|n| if (n / 9) % 2 == 0 { 1.0 } else { 0.0 }).collect();
-        check_gradient(SampleMetric::Ncc { radius: [2, 1, 1] }, Some(&mask));
+        check_gradient(SampleMetric::Ncc { radius: [2, 1, 1], noise: [0.0; 2] }, Some(&mask));
+    }
+
+    #[test]
+    fn ncc_gradient_with_the_noise_regulariser_matches_finite_differences() {
+        check_gradient(SampleMetric::Ncc { radius: [2, 2, 2], noise: [0.3, 0.7] }, None);
+    }
+
+    #[test]
+    fn noise_variance_is_the_fraction_of_the_1_to_99_percent_range_squared() {
+        // 0, 1, …, 1000: the 1st and 99th percentiles are 10 and 990.
+        let data: Vec<f32> = (0..=1000).rev().map(|v| v as f32).collect();
+        let v = ncc_noise_variance(&data, 0.001);
+        assert!((v - 0.98f64.powi(2)).abs() < 1e-12, "{v}");
+        assert_eq!(ncc_noise_variance(&data, 0.0), 0.0);
+        assert_eq!(ncc_noise_variances(&Metric::Ssd, 0.001, &data, &data), [0.0; 2]);
+    }
+
+    /// Where the moving image is flat but for faint texture (1e-3 of elsewhere), NCC is
+    /// scale-free: without noise the force there (dcost_dm × the moving image's gradient,
+    /// here × its amplitude) is as large as in well-textured windows. With Greedy's noise
+    /// level it is damped well below them, and the textured windows are barely touched.
+    #[test]
+    fn the_noise_regulariser_damps_near_flat_windows() {
+        let dims = [16, 8, 8];
+        let f = pattern(dims, 0.3);
+        let texture = pattern(dims, 1.1);
+        let amplitude = |n: usize| if n % dims[0] >= 8 { 1e-3 } else { 1.0 };
+        let m: Vec<f64> = (0..f.len()).map(|n| amplitude(n) * texture[n]).collect();
+        let largest_force = |e: &MetricEval, faint: bool| {
+            (0..f.len())
+                .filter(|&n| (amplitude(n) < 1.0) == faint)
+                .map(|n| (e.dcost_dm[n] * amplitude(n)).abs())
+                .fold(0.0, f64::max)
+        };
+        let bare = evaluate(&SampleMetric::Ncc { radius: [2; 3], noise: [0.0; 2] }, dims, &f, &m, None);
+        let as_f32 = |v: &[f64]| v.iter().map(|&x| x as f32).collect::<Vec<f32>>();
+        let noise = ncc_noise_variances(&Metric::Ncc { radius: [2; 3] }, 0.001, &as_f32(&f), &as_f32(&m));
+        let damped = evaluate(&SampleMetric::Ncc { radius: [2; 3], noise }, dims, &f, &m, None);
+        let (bare_faint, bare_textured) = (largest_force(&bare, true), largest_force(&bare, false));
+        let (damped_faint, damped_textured) = (largest_force(&damped, true), largest_force(&damped, false));
+        assert!(bare_faint > 0.3 * bare_textured, "bare: faint {bare_faint}, textured {bare_textured}");
+        assert!(damped_faint < 0.1 * damped_textured, "damped: faint {damped_faint}, textured {damped_textured}");
+        assert!((damped_textured / bare_textured - 1.0).abs() < 0.01, "{damped_textured} vs {bare_textured}");
     }
 
     #[test]
@@ -295,11 +392,11 @@ mod tests {
                 }
             })
             .collect();
-        let e = evaluate(&SampleMetric::Ncc { radius: [2; 3] }, dims, &f, &m, Some(&mask));
+        let e = evaluate(&SampleMetric::Ncc { radius: [2; 3], noise: [0.0; 2] }, dims, &f, &m, Some(&mask));
         // Exactly −1 but for the 1e-2 variance regulariser (relative effect ≪ 1e-3 here).
         assert!((e.cost + 1.0).abs() < 1e-3, "cost {}", e.cost);
         let neg: Vec<f64> = f.iter().map(|v| -v).collect();
-        let e2 = evaluate(&SampleMetric::Ncc { radius: [2; 3] }, dims, &f, &neg, Some(&mask));
+        let e2 = evaluate(&SampleMetric::Ncc { radius: [2; 3], noise: [0.0; 2] }, dims, &f, &neg, Some(&mask));
         assert!((e2.cost - 1.0).abs() < 1e-3, "anti-correlated cost {}", e2.cost);
         let s = evaluate(&SampleMetric::Ssd, dims, &f, &f, None);
         assert_eq!(s.cost, 0.0);

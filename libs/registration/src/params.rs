@@ -53,6 +53,10 @@ pub struct AffineParams {
     pub gradient_tolerance: f64,
     /// Stop when an iteration lowers the cost by less than this, relative (`-lbfgs-ftol`).
     pub cost_tolerance: f64,
+    /// NCC: Greedy's `-noise` (sd of its image noise, relative to the 1–99 % intensity
+    /// range), taken as its expected effect on the window variances, so that near-flat
+    /// windows are damped as in Greedy but without randomness; 0 turns it off.
+    pub ncc_noise: f64,
 }
 
 impl Default for AffineParams {
@@ -66,6 +70,7 @@ impl Default for AffineParams {
             lbfgs_memory: 5,
             gradient_tolerance: 1e-5,
             cost_tolerance: 2.220446e-9,
+            ncc_noise: GREEDY_NCC_NOISE,
         }
     }
 }
@@ -88,6 +93,7 @@ impl AffineParams {
                 return Err(param(name, format!("{v} is not a finite number ≥ 0")));
             }
         }
+        check_noise(self.ncc_noise)?;
         if let AffineInit::Matrix(m) = &self.init {
             if m.iter().flatten().any(|v| !v.is_finite()) || m[3] != [0.0, 0.0, 0.0, 1.0] {
                 return Err(param("init", "the matrix must be finite with last row 0 0 0 1".into()));
@@ -161,6 +167,8 @@ pub struct DeformableParams {
     /// Scaling-and-squaring steps (`-exp`).
     pub exp_steps: u32,
     pub convergence: Option<Convergence>,
+    /// NCC: Greedy's `-noise` as its expected effect (see [`AffineParams::ncc_noise`]).
+    pub ncc_noise: f64,
 }
 
 impl Default for DeformableParams {
@@ -175,6 +183,7 @@ impl Default for DeformableParams {
             mode: DeformableMode::SvfLieBracket,
             exp_steps: 6,
             convergence: None,
+            ncc_noise: GREEDY_NCC_NOISE,
         }
     }
 }
@@ -222,6 +231,7 @@ impl DeformableParams {
         if let Some(e) = self.epsilon.iter().find(|e| !(e.is_finite() && **e > 0.0)) {
             return Err(param("epsilon", format!("{e} is not a finite number > 0 (voxels)")));
         }
+        check_noise(self.ncc_noise)?;
         if self.exp_steps > 20 {
             return Err(param("exp_steps", format!("{} is more than 20", self.exp_steps)));
         }
@@ -244,6 +254,16 @@ fn param(name: &'static str, message: String) -> RegistrationError {
 fn check_iterations(iterations: &[usize]) -> Result<(), RegistrationError> {
     if iterations.is_empty() || iterations.len() > 12 {
         return Err(param("iterations", format!("{} levels; expected 1 to 12 (e.g. 100x50x10)", iterations.len())));
+    }
+    Ok(())
+}
+
+/// Greedy's default `-noise`.
+const GREEDY_NCC_NOISE: f64 = 0.001;
+
+fn check_noise(noise: f64) -> Result<(), RegistrationError> {
+    if !(noise.is_finite() && (0.0..=1.0).contains(&noise)) {
+        return Err(param("ncc_noise", format!("{noise} is not in 0..=1 (a fraction of the intensity range)")));
     }
     Ok(())
 }
@@ -302,6 +322,10 @@ mod tests {
         assert_eq!(name(a.validate()), "lbfgs_memory");
         let a = AffineParams { init: AffineInit::Matrix([[1.0; 4]; 4]), ..Default::default() };
         assert_eq!(name(a.validate()), "init");
+        let a = AffineParams { ncc_noise: -0.1, ..Default::default() };
+        assert_eq!(name(a.validate()), "ncc_noise");
+        let d = DeformableParams { ncc_noise: f64::NAN, ..Default::default() };
+        assert_eq!(name(d.validate()), "ncc_noise");
         assert!(DeformableParams::default().validate().is_ok());
         assert!(AffineParams::default().validate().is_ok());
     }
