@@ -87,7 +87,7 @@ fn tav_tee_proposed_beats_direct_against_the_truth() {
 
 /// The adult TAV CT phantom: with an affine first stage for the binary FE frames the prior
 /// shrank the whole volume (φ1 scaled by ≈ 2) and the tracking was rejected; with the rigid
-/// stage it is tracked (measured −84 %).
+/// stage it is tracked (measured −70 %).
 #[test]
 fn tav_ct_binary_prior_keeps_the_root_and_tracks() {
     let (_dir, case) = make_case(ValveType::Tav, Age::Adult, Modality::Ct, 1);

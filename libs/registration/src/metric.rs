@@ -60,8 +60,8 @@ impl SampleMetric {
 /// little force — with the same result on every run. On the full-size TEE phantom pair
 /// (47 % of the voxels exactly 0 outside the sector, where the bare 1e-2 regulariser let
 /// faint texture at a flat window's edge give the largest forces and so set the step
-/// normalisation) the propagated segmentation's MSD went 1.88 → 1.84 mm (Greedy over three
-/// seeds: 1.80–1.85). Greedy resamples the moving image's noise with the image at every
+/// normalisation) the propagated segmentation's MSD went 1.88 → 1.81 mm (Greedy over three
+/// seeds: 1.79–1.85). Greedy resamples the moving image's noise with the image at every
 /// iteration (trilinear, which lowers its variance by up to 8×); here it counts in full.
 /// Returns σ².
 pub(crate) fn ncc_noise_variance(data: &[f32], factor: f64) -> f64 {
