@@ -65,7 +65,7 @@ fn affine_params(a: &GreedyArgs) -> Result<AffineParams> {
         init,
         iterations: a.iterations.clone().unwrap_or_else(|| vec![100, 100]),
         metric: metric(a.metric),
-        ncc_noise: a.noise.unwrap_or(AffineParams::default().ncc_noise),
+        ncc_noise: a.noise.unwrap_or(vt_registration::GREEDY_NCC_NOISE),
         ..AffineParams::default()
     })
 }
@@ -86,7 +86,7 @@ fn deformable_params(a: &GreedyArgs) -> DeformableParams {
             ModeArg::Svlb => DeformableMode::SvfLieBracket,
         },
         exp_steps: a.exp_steps.unwrap_or(defaults.exp_steps),
-        ncc_noise: a.noise.unwrap_or(defaults.ncc_noise),
+        ncc_noise: a.noise.unwrap_or(vt_registration::GREEDY_NCC_NOISE),
         ..defaults
     }
 }

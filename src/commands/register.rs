@@ -38,7 +38,7 @@ pub struct Args {
     ncc_radius: usize,
     /// NCC: Greedy's `-noise` (relative to the 1–99 % intensity range), taken as its expected
     /// effect on the window variances (no random noise); 0 turns it off.
-    #[arg(long, default_value_t = 0.001)]
+    #[arg(long, default_value_t = vt_registration::GREEDY_NCC_NOISE)]
     ncc_noise: f64,
     /// Degrees of freedom of the affine stage: 12, 7 or 6.
     #[arg(long, default_value_t = 12)]

@@ -39,7 +39,7 @@ impl RegistrationSettings {
     /// deformable only.
     /// Small cohort (12 phantoms): 10/12 tracked, 0.90 → 0.55 mm (38 %), one case 9.5× worse
     /// with affine; 12/12 tracked, 0.91 → 0.25 mm (72 %), every case better with rigid (both
-    /// before NCC modelled Greedy's noise; with it 11/12, 0.94 → 0.31 mm, README).
+    /// before NCC modelled Greedy's noise; with it 12/12, 0.87 → 0.31 mm, README).
     pub fn for_binary() -> Self {
         let affine = AffineParams { dof: Dof::Rigid6, ..AffineParams::for_binary() };
         RegistrationSettings { affine, deformable: DeformableParams::for_binary() }

@@ -31,7 +31,9 @@ mod testdata;
 pub use affine::{register_affine, AffineResult, LevelReport};
 pub use deform::{register_deformable, DeformableInputs, DeformableResult};
 pub use metric::Metric;
-pub use params::{AffineInit, AffineParams, Convergence, DeformableMode, DeformableParams, Dof, SmoothingSigma};
+pub use params::{
+    AffineInit, AffineParams, Convergence, DeformableMode, DeformableParams, Dof, SmoothingSigma, GREEDY_NCC_NOISE,
+};
 pub use pyramid::{downsample, downsample_mask, level_geometry, pyramid_factors};
 
 /// Errors of registration: bad parameters, incompatible inputs.

@@ -9,7 +9,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::grid::{box_sum_z_slice, box_sums, box_sums_xy_into, ordered_sum};
-use crate::mutual_info::Flavor;
+use crate::mutual_info::{quantile_range, Flavor};
 
 /// The similarity metric.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -65,16 +65,13 @@ impl SampleMetric {
 /// iteration (trilinear, which lowers its variance by up to 8×); here it counts in full.
 /// Returns σ².
 pub(crate) fn ncc_noise_variance(data: &[f32], factor: f64) -> f64 {
-    if factor == 0.0 || data.is_empty() {
+    if factor == 0.0 {
         return 0.0;
     }
-    let mut values: Vec<f32> = data.to_vec();
-    let mut quantile = |q: f64| {
-        let k = (q * (values.len() - 1) as f64).round() as usize;
-        *values.select_nth_unstable_by(k, f32::total_cmp).1 as f64
-    };
-    let range = quantile(0.99) - quantile(0.01);
-    (factor * range).powi(2)
+    match quantile_range(data.iter().map(|&v| v as f64)) {
+        Some((lo, hi)) => (factor * (hi - lo)).powi(2),
+        None => 0.0,
+    }
 }
 
 /// [`ncc_noise_variance`] of the fixed and the moving image when `metric` is NCC (Greedy

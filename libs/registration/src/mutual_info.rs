@@ -26,11 +26,12 @@ const BLOCK: usize = 1 << 16;
 /// Lower and upper quantile of the binning.
 const QUANTILES: (f64, f64) = (0.01, 0.99);
 
-/// Greedy's quantile binning of one image (see the module doc); NaN → bin 0.
-pub(crate) fn quantile_bins(data: &[f64]) -> Vec<u8> {
-    let mut finite: Vec<f64> = data.iter().copied().filter(|v| !v.is_nan()).collect();
+/// Greedy's 1 % and 99 % quantiles of an image's values, NaN left out (`None` when nothing
+/// is left): the range its MI binning and its NCC noise level are taken from.
+pub(crate) fn quantile_range(values: impl Iterator<Item = f64>) -> Option<(f64, f64)> {
+    let mut finite: Vec<f64> = values.filter(|v| !v.is_nan()).collect();
     if finite.is_empty() {
-        return vec![0; data.len()];
+        return None;
     }
     let n = finite.len();
     // Greedy's heaps keep 1 + ⌊q·n⌋ extreme values and take the innermost of them.
@@ -38,6 +39,14 @@ pub(crate) fn quantile_bins(data: &[f64]) -> Vec<u8> {
     let upper_rank = n - 1 - (((1.0 - QUANTILES.1) * n as f64) as usize).min(n - 1);
     let lo = *finite.select_nth_unstable_by(lower_rank, f64::total_cmp).1;
     let hi = *finite.select_nth_unstable_by(upper_rank, f64::total_cmp).1;
+    Some((lo, hi))
+}
+
+/// Greedy's quantile binning of one image (see the module doc); NaN → bin 0.
+pub(crate) fn quantile_bins(data: &[f64]) -> Vec<u8> {
+    let Some((lo, hi)) = quantile_range(data.iter().copied()) else {
+        return vec![0; data.len()];
+    };
     let top = (BINS - 1) as f64;
     let scale = if hi > lo { (top - 1.0) / (hi - lo) } else { 0.0 };
     data.par_iter()

@@ -258,8 +258,8 @@ fn check_iterations(iterations: &[usize]) -> Result<(), RegistrationError> {
     Ok(())
 }
 
-/// Greedy's default `-noise`.
-const GREEDY_NCC_NOISE: f64 = 0.001;
+/// Greedy's default `-noise` (the default `ncc_noise`).
+pub const GREEDY_NCC_NOISE: f64 = 0.001;
 
 fn check_noise(noise: f64) -> Result<(), RegistrationError> {
     if !(noise.is_finite() && (0.0..=1.0).contains(&noise)) {
