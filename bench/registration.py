@@ -13,12 +13,17 @@ MSD and Dice of the propagated segmentation against the closed truth
 through the fixed → moving map against the true open mid-surface (same vertices).
 
 Greedy adds seeded random noise to NCC images (`-seed`, GREEDY_NOTES §1.4), so its NCC
-results differ from seed to seed: it runs once per seed of `--greedy-seeds` and the table
-gives the mean and the range over the seeds (SSD adds no noise: one run). valvetrack adds
-none; it runs once.
+results differ from seed to seed: it runs once per seed of `--greedy-seeds` (SSD adds no
+noise: one run). valvetrack adds none; it runs once.
+
+One phantom pair is not enough to compare accuracy: both tools' MSD moves by up to 0.2 mm
+from one phantom instance to the next (measured: CT pairs of phantom seeds 1–3), more than
+the tools differ on any one pair. So each pair is generated for every seed of
+`--phantom-seeds`, and the table gives per phantom the Greedy mean over its noise seeds,
+then the mean over the phantoms, whose ratio is the comparison.
 
     .venv/bin/python bench/registration.py [--cases tee,ct,binary] [--threads 2] [--small]
-                                           [--greedy-seeds 1,2,3]
+                                           [--phantom-seeds 1,2,3] [--greedy-seeds 1]
 """
 import argparse
 import json
@@ -92,49 +97,74 @@ def run_tool(tool, case, fixed, moving, metric, threads, work, seed=None):
             "msd_mm": metrics["msd_mm"], "dice": metrics["dice"], "leaflet_warp_error_mm": float(err.mean())}
 
 
+def run_pair(name, phantom_seed, size, tmp, greedy_seeds, threads):
+    """Both tools on one pair of one phantom: valvetrack's result and Greedy's runs."""
+    modality = "ct" if name == "ct" else "tee"
+    case = tmp / f"{name}-phantom{phantom_seed}"
+    subprocess.run([BIN, "--quiet", "phantom", "--valve", "tav", "--modality", modality, "--size", size,
+                    "--seed", str(phantom_seed), "--out", case], check=True, stdout=subprocess.DEVNULL)
+    fixed, moving, metric = case / "closed.nii.gz", case / "open.nii.gz", ["NCC", "2x2x2"]
+    if name == "binary":
+        # FE-like binary frames: the leaflet masks, registered with SSD (DESIGN §1 step 6).
+        fixed, moving, metric = case / "b1.nii.gz", case / "b0.nii.gz", ["SSD"]
+        binarise(case / "seg_closed.nii.gz", fixed)
+        binarise(case / "seg_open.nii.gz", moving)
+    work = case / "work"
+    work.mkdir()
+    runs = [run_tool("greedy", case, fixed, moving, metric, threads, work, seed)
+            for seed in (greedy_seeds if metric[0] == "NCC" else greedy_seeds[:1])]
+    return {"case": name, "phantom_seed": phantom_seed,
+            "valvetrack": run_tool("valvetrack", case, fixed, moving, metric, threads, work),
+            "greedy_runs": runs, "greedy": mean_of(runs)}
+
+
+def mean_of(rows):
+    return {k: float(np.mean([r[k] for r in rows])) for k in rows[0]}
+
+
+KEYS = ("seconds", "peak_mib", "msd_mm", "dice", "leaflet_warp_error_mm")
+
+
+def print_row(case, tool, x):
+    print(f"{case:<12} {tool:<16} {x['seconds']:7.1f} {x['peak_mib']:9.0f} {x['msd_mm']:7.3f} "
+          f"{x['dice']:6.3f} {x['leaflet_warp_error_mm']:15.3f}")
+
+
+def print_table(results):
+    print(f"{'pair':<12} {'tool':<16} {'time s':>7} {'peak MiB':>9} {'MSD mm':>7} {'Dice':>6} {'leaflet err mm':>15}")
+    for name in dict.fromkeys(r["case"] for r in results):
+        rows = [r for r in results if r["case"] == name]
+        for r in rows:
+            label = f"{name} p{r['phantom_seed']}"
+            print_row(label, "valvetrack", r["valvetrack"])
+            print_row(label, f"greedy mean of {len(r['greedy_runs'])}", r["greedy"])
+            if len(r["greedy_runs"]) > 1:
+                print_row(label, "greedy min", {k: min(x[k] for x in r["greedy_runs"]) for k in KEYS})
+                print_row(label, "greedy max", {k: max(x[k] for x in r["greedy_runs"]) for k in KEYS})
+        v, g = mean_of([r["valvetrack"] for r in rows]), mean_of([r["greedy"] for r in rows])
+        label = f"{name} mean{len(rows)}"
+        print_row(label, "valvetrack", v)
+        print_row(label, "greedy", g)
+        print(f"{label:<12} {'ratio':<16} {v['seconds'] / g['seconds']:7.2f} {v['peak_mib'] / g['peak_mib']:9.2f} "
+              f"{v['msd_mm'] / g['msd_mm']:7.3f} {v['dice'] / g['dice']:6.3f} "
+              f"{v['leaflet_warp_error_mm'] / g['leaflet_warp_error_mm']:15.3f}")
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--cases", default="tee,ct,binary")
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--small", action="store_true", help="small phantoms (a quick check of the script)")
-    ap.add_argument("--greedy-seeds", default="1,2,3", help="Greedy's -seed values for NCC pairs")
+    ap.add_argument("--phantom-seeds", default="1,2,3", help="phantom instances per pair")
+    ap.add_argument("--greedy-seeds", default="1", help="Greedy's -seed values for NCC pairs, per phantom")
     ap.add_argument("--json", type=Path)
     args = ap.parse_args()
-    seeds = [int(s) for s in args.greedy_seeds.split(",")]
+    greedy_seeds = [int(s) for s in args.greedy_seeds.split(",")]
     size = "small" if args.small else "full"
-    results = []
     with tempfile.TemporaryDirectory() as tmp:
-        tmp = Path(tmp)
-        for name in args.cases.split(","):
-            modality = "ct" if name == "ct" else "tee"
-            case = tmp / name
-            subprocess.run([BIN, "--quiet", "phantom", "--valve", "tav", "--modality", modality, "--size", size,
-                            "--seed", "1", "--out", case], check=True, stdout=subprocess.DEVNULL)
-            fixed, moving, metric = case / "closed.nii.gz", case / "open.nii.gz", ["NCC", "2x2x2"]
-            if name == "binary":
-                # FE-like binary frames: the leaflet masks, registered with SSD (DESIGN §1 step 6).
-                fixed, moving, metric = tmp / "b1.nii.gz", tmp / "b0.nii.gz", ["SSD"]
-                binarise(case / "seg_closed.nii.gz", fixed)
-                binarise(case / "seg_open.nii.gz", moving)
-            work = tmp / f"{name}-work"
-            work.mkdir()
-            runs = [run_tool("greedy", case, fixed, moving, metric, args.threads, work, seed)
-                    for seed in (seeds if metric[0] == "NCC" else seeds[:1])]
-            row = {"case": name, "valvetrack": run_tool("valvetrack", case, fixed, moving, metric, args.threads, work),
-                   "greedy_runs": runs, "greedy": {k: float(np.mean([r[k] for r in runs])) for k in runs[0]}}
-            results.append(row)
-    keys = ("seconds", "peak_mib", "msd_mm", "dice", "leaflet_warp_error_mm")
-    print(f"{'case':<8} {'tool':<16} {'time s':>7} {'peak MiB':>9} {'MSD mm':>7} {'Dice':>6} {'leaflet err mm':>15}")
-    for r in results:
-        rows = [("valvetrack", r["valvetrack"]), (f"greedy mean of {len(r['greedy_runs'])}", r["greedy"])]
-        if len(r["greedy_runs"]) > 1:
-            rows += [("greedy min", {k: min(x[k] for x in r["greedy_runs"]) for k in keys}),
-                     ("greedy max", {k: max(x[k] for x in r["greedy_runs"]) for k in keys})]
-        for tool, x in rows:
-            print(f"{r['case']:<8} {tool:<16} {x['seconds']:7.1f} {x['peak_mib']:9.0f} {x['msd_mm']:7.3f} "
-                  f"{x['dice']:6.3f} {x['leaflet_warp_error_mm']:15.3f}")
-        v, g = r["valvetrack"], r["greedy"]
-        print(f"{r['case']:<8} {'ratio':<16} {v['seconds'] / g['seconds']:7.2f} {v['peak_mib'] / g['peak_mib']:9.2f}")
+        results = [run_pair(name, int(p), size, Path(tmp), greedy_seeds, args.threads)
+                   for name in args.cases.split(",") for p in args.phantom_seeds.split(",")]
+    print_table(results)
     if args.json:
         args.json.write_text(json.dumps(results, indent=2))
 

@@ -125,8 +125,13 @@ pub(crate) fn sample_with_gradient(img: &Image, p: &Vector3<f64>) -> (f64, Vecto
 }
 
 /// Trilinear sample of a vector field at a continuous voxel position, the position
-/// clamped into the grid (fields extend constantly beyond their border, which avoids
-/// the spurious border folds of zero extension).
+/// clamped into the grid: fields extend constantly beyond their border. Greedy counts
+/// samples there as zero instead, which folds the outermost voxels and cannot follow a
+/// displacement that does not vanish at the faces: on such a pair its `-svlb` ends 0.75
+/// voxel from the truth and MI `-svlb` diverges, this rule gives 0.29 / 0.41 voxel
+/// (tests/interop/test_greedy_border.py). With Greedy's rule in its place (measured) the
+/// engine reproduces both failures, and the phantom pairs' MSD moves 1.620 → 1.584 mm (CT,
+/// mean of three phantoms) and 1.867 → 1.874 mm (TEE): not worth the failures.
 #[inline]
 pub(crate) fn sample_field(field: &[Vector3<f64>], dims: [usize; 3], p: &Vector3<f64>) -> Vector3<f64> {
     // Per axis: base index, step to the next sample (0 on the last plane) and fraction.
