@@ -1,7 +1,7 @@
 //! `valvetrack greedy …`: Greedy's command lines, unchanged, run by valvetrack's engine.
 
 use anyhow::{bail, Result};
-use vt_observe::Observer;
+use vt_observe::{Event, Observer};
 use vt_registration::{AffineInit, AffineParams, DeformableMode, DeformableParams, Dof, Metric, SmoothingSigma};
 
 use super::greedy_args::{self, GreedyArgs, InitArg, MetricArg, ModeArg, SigmaArg};
@@ -20,13 +20,45 @@ use super::registration_steps::{self as steps, DeformableOutputs, Reslice};
 ///                noise to the images, so its result is the same for every seed)
 ///   reslicing:   -d 3 -rf REF [-ri LINEAR|NN|LABEL 0.2vox] -rm IN OUT … [-rs MESH OUT]
 ///                [-rc COMPOSED.nii.gz] [-rj JAC.nii.gz] -r W.nii.gz A.mat[,-1] …
-/// Files are Greedy's: RAS 4x4 .mat (or ITK transform files), LPS warps in NIfTI.
+/// Files are Greedy's: RAS 4x4 .mat (or ITK transform files), LPS warps in NIfTI. The
+/// deformable stage prints Greedy's `Level L  Iter I    Energy = E` lines on stdout.
 /// Options without a default here take Greedy's defaults (-n 100x100, -m SSD, -ia-identity).
 #[derive(clap::Args)]
 pub struct Args {
     /// The Greedy options, e.g. `-d 3 -a -i fixed.nii.gz moving.nii.gz -o affine.mat`.
     #[arg(trailing_var_arg = true, allow_hyphen_values = true, required = true)]
     options: Vec<String>,
+}
+
+/// Prints the deformable stage's iterations on stdout as Greedy does
+/// (`Level 000  Iter 00000    Energy = 0.553563`), so logs of the two tools can be read,
+/// parsed and compared alike; every event also goes on to `inner` (the progress bars).
+struct GreedyLog<'a> {
+    inner: &'a dyn Observer,
+    metric: Metric,
+}
+
+impl GreedyLog<'_> {
+    /// Greedy's "Energy" from our cost: the similarity it maximises for NCC and MI (our
+    /// costs are their negatives), the mean squared difference for SSD.
+    fn energy(&self, cost: f64) -> f64 {
+        match self.metric {
+            Metric::Ssd => cost,
+            Metric::Ncc { .. } | Metric::Mi | Metric::Nmi => -cost,
+        }
+    }
+}
+
+impl Observer for GreedyLog<'_> {
+    fn event(&self, event: Event<'_>) {
+        if let Event::Value { stage: "deformable", name, iteration, value } = event {
+            if let Some(level) = name.strip_prefix("cost level ") {
+                let level: u64 = level.parse().unwrap_or(0);
+                println!("Level {level:03}  Iter {iteration:05}    Energy = {:.6}", self.energy(value));
+            }
+        }
+        self.inner.event(event);
+    }
 }
 
 /// Greedy's default `-wp`: warps are written rounded to 0.1 voxel (GREEDY_NOTES §1.9).
@@ -93,6 +125,7 @@ fn deformable_params(a: &GreedyArgs) -> DeformableParams {
 
 pub fn run(args: Args, observer: &dyn Observer) -> Result<()> {
     let a = greedy_args::parse(&args.options)?;
+    let observer = &GreedyLog { inner: observer, metric: metric(a.metric) };
     if let Some(n) = a.threads {
         // The global pool can be built once; a second call (tests) keeps the first.
         let _ = rayon::ThreadPoolBuilder::new().num_threads(n.max(1)).build_global();

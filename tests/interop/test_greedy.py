@@ -2,6 +2,9 @@
 C++ code as the `greedy` binary): Greedy uses our matrices and warps, we use Greedy's,
 and `valvetrack greedy` accepts Greedy's command lines unchanged.
 """
+import subprocess
+import sys
+
 import nibabel as nib
 import numpy as np
 import pytest
@@ -128,3 +131,43 @@ def test_warps_are_written_rounded_to_greedys_default_precision(pair, tmp_path):
     assert np.abs(steps - np.round(steps)).max() < 1e-3
     assert np.abs(rounded - exact).max() <= 0.05 + 1e-4
     assert np.abs(rounded - exact).max() > 0.01
+
+
+def iteration_energies(stdout):
+    """(level, iteration, energy) of Greedy's per-iteration lines."""
+    rows = []
+    for line in stdout.splitlines():
+        words = line.split()
+        if len(words) == 7 and words[0] == "Level" and words[2] == "Iter" and words[5] == "=":
+            rows.append((int(words[1]), int(words[3]), float(words[6])))
+    return rows
+
+
+def both_logs(tav_case, tmp_path, iterations, metric):
+    """The per-iteration lines of Greedy and of `valvetrack greedy` on the same command line
+    (`-noise 0`: Greedy adds no random noise)."""
+    words = ["-d", "3", "-threads", "2", "-n", iterations, "-m", *metric, "-noise", "0", "-svlb",
+             "-i", tav_case / "closed.nii.gz", tav_case / "open.nii.gz"]
+    greedy_out = subprocess.run(
+        [sys.executable, "-c", "import sys; from picsl_greedy import Greedy3D; Greedy3D().execute(' '.join(sys.argv[1:]))",
+         *map(str, words), "-o", str(tmp_path / "g.nii.gz")], check=True, capture_output=True, text=True).stdout
+    ours = iteration_energies(run("greedy", *words, "-o", tmp_path / "v.nii.gz").stdout)
+    return ours, iteration_energies(greedy_out)
+
+
+@pytest.mark.parametrize("metric", [["NCC", "2x2x2"], ["SSD"]])
+def test_iteration_log_is_greedys(tav_case, tmp_path, metric):
+    """`valvetrack greedy` prints Greedy's per-iteration lines with Greedy's energies. At full
+    resolution the first is computed on the same images with the same formula, so it agrees
+    to the printed digits; the next follow the same path."""
+    ours, theirs = both_logs(tav_case, tmp_path, "3", metric)
+    assert [r[:2] for r in ours] == [r[:2] for r in theirs] == [(0, 0), (0, 1), (0, 2)]
+    assert ours[0][2] == pytest.approx(theirs[0][2], abs=2e-6)
+    for (_, _, a), (_, _, b) in zip(ours, theirs):
+        assert a == pytest.approx(b, rel=0.01)
+    # Levels are numbered as Greedy's, coarsest first (its pyramid kernel differs from ours
+    # by about 1 % in the coarse level's energy).
+    ours, theirs = both_logs(tav_case, tmp_path, "2x1", metric)
+    assert [r[:2] for r in ours] == [r[:2] for r in theirs] == [(0, 0), (0, 1), (1, 0)]
+    for (_, _, a), (_, _, b) in zip(ours, theirs):
+        assert a == pytest.approx(b, rel=0.03)
