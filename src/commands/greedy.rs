@@ -54,7 +54,9 @@ impl Observer for GreedyLog<'_> {
         if let Event::Value { stage: "deformable", name, iteration, value } = event {
             if let Some(level) = name.strip_prefix("cost level ") {
                 let level: u64 = level.parse().unwrap_or(0);
-                println!("Level {level:03}  Iter {iteration:05}    Energy = {:.6}", self.energy(value));
+                // A closed stdout (`| head`) must not stop the registration: no println!.
+                let line = format!("Level {level:03}  Iter {iteration:05}    Energy = {:.6}\n", self.energy(value));
+                let _ = std::io::Write::write_all(&mut std::io::stdout().lock(), line.as_bytes());
             }
         }
         self.inner.event(event);
