@@ -2,9 +2,6 @@
 C++ code as the `greedy` binary): Greedy uses our matrices and warps, we use Greedy's,
 and `valvetrack greedy` accepts Greedy's command lines unchanged.
 """
-import subprocess
-import sys
-
 import nibabel as nib
 import numpy as np
 import pytest
@@ -143,31 +140,32 @@ def iteration_energies(stdout):
     return rows
 
 
-def both_logs(tav_case, tmp_path, iterations, metric):
-    """The per-iteration lines of Greedy and of `valvetrack greedy` on the same command line
-    (`-noise 0`: Greedy adds no random noise)."""
+def both_logs(tav_case, tmp_path, capfd, iterations, metric):
+    """The per-iteration lines of Greedy (its C++ code prints to this process's stdout,
+    read through `capfd`) and of `valvetrack greedy` on the same command line (`-noise 0`:
+    Greedy adds no random noise)."""
     words = ["-d", "3", "-threads", "2", "-n", iterations, "-m", *metric, "-noise", "0", "-svlb",
              "-i", tav_case / "closed.nii.gz", tav_case / "open.nii.gz"]
-    greedy_out = subprocess.run(
-        [sys.executable, "-c", "import sys; from picsl_greedy import Greedy3D; Greedy3D().execute(' '.join(sys.argv[1:]))",
-         *map(str, words), "-o", str(tmp_path / "g.nii.gz")], check=True, capture_output=True, text=True).stdout
+    capfd.readouterr()
+    greedy(" ".join(map(str, [*words, "-o", tmp_path / "g.nii.gz"])))
+    theirs = iteration_energies(capfd.readouterr().out)
     ours = iteration_energies(run("greedy", *words, "-o", tmp_path / "v.nii.gz").stdout)
-    return ours, iteration_energies(greedy_out)
+    return ours, theirs
 
 
 @pytest.mark.parametrize("metric", [["NCC", "2x2x2"], ["SSD"]])
-def test_iteration_log_is_greedys(tav_case, tmp_path, metric):
+def test_iteration_log_is_greedys(tav_case, tmp_path, capfd, metric):
     """`valvetrack greedy` prints Greedy's per-iteration lines with Greedy's energies. At full
     resolution the first is computed on the same images with the same formula, so it agrees
     to the printed digits; the next follow the same path."""
-    ours, theirs = both_logs(tav_case, tmp_path, "3", metric)
+    ours, theirs = both_logs(tav_case, tmp_path, capfd, "3", metric)
     assert [r[:2] for r in ours] == [r[:2] for r in theirs] == [(0, 0), (0, 1), (0, 2)]
     assert ours[0][2] == pytest.approx(theirs[0][2], abs=2e-6)
     for (_, _, a), (_, _, b) in zip(ours, theirs):
         assert a == pytest.approx(b, rel=0.01)
     # Levels are numbered as Greedy's, coarsest first (its pyramid kernel differs from ours
     # by about 1 % in the coarse level's energy).
-    ours, theirs = both_logs(tav_case, tmp_path, "2x1", metric)
+    ours, theirs = both_logs(tav_case, tmp_path, capfd, "2x1", metric)
     assert [r[:2] for r in ours] == [r[:2] for r in theirs] == [(0, 0), (0, 1), (1, 0)]
     for (_, _, a), (_, _, b) in zip(ours, theirs):
         assert a == pytest.approx(b, rel=0.03)

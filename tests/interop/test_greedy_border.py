@@ -16,6 +16,8 @@ from picsl_greedy import Greedy3D
 
 from conftest import run
 
+# The phantom of vt-registration's deformable tests (testdata::blobs, deform_tests::true_warp),
+# rebuilt here so that Greedy can run on it too.
 N, EXTENT, AMPLITUDE = 48, 24.0, 2.5
 BLOBS = [([0.30, 0.20, -0.10], [0.12, 0.10, 0.15], 1.0), ([-0.35, 0.10, 0.20], [0.10, 0.16, 0.10], 0.8),
          ([0.05, -0.40, 0.05], [0.15, 0.08, 0.12], 0.9), ([-0.10, -0.05, -0.35], [0.09, 0.12, 0.09], -0.6),
